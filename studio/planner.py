@@ -1,0 +1,245 @@
+"""The planner user: a simulated user that needs no training.
+
+For each button it solves inverse kinematics for the controller tip, plans a
+minimum-jerk (quintic) path in the 7 free joints from the current state to that
+posture, and every control step (50 ms) turns the path into muscle excitations:
+
+1. PD on the path gives the wanted joint accelerations (KP, damping ratio).
+2. Inverse dynamics in the 7 free coordinates (qpos = P z; P^T removes the
+   equality-constraint forces of the coupled shoulder joints) gives torques.
+3. Static optimization: bounded least squares for the 32 activations in [0, 1]
+   that produce those torques through the muscles' moment arms and force curves,
+   with small penalties on activation and on its change since the last step.
+4. Excitations that bring MuJoCo's activation dynamics to that activation,
+   with signal-dependent motor noise (the only source of trial-to-trial variation).
+
+Once the path ends, a Cartesian correction moves the goal posture by the tip
+error, so the real forward simulation closes the last centimetres and a press is
+detected by the task, never assumed.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import mujoco
+import numpy as np
+
+from .kinematics import solve_ik, tip_jacobian
+from .muscles import MuscleParams
+from .scene import Scene
+from .task import CONTROL_DT
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    """Controller parameters: part of what an evaluation means (and of its cache key).
+
+    kp: 1/s^2 joint-space stiffness. damping_ratio: dimensionless. effort_weight,
+    rate_weight: penalties on activation^2 and on its change^2 against torque
+    residuals in (N m)^2. noise: std of multiplicative motor noise on excitations.
+    move_time_base (s) + move_time_per_m (s/m) x tip distance = path duration.
+    correction_gain: fraction of the tip error corrected per control step after the path.
+    """
+
+    kp: float = 200.0
+    damping_ratio: float = 1.5
+    effort_weight: float = 2e-3
+    rate_weight: float = 2e-2
+    noise: float = 0.05
+    move_time_base: float = 0.40
+    move_time_per_m: float = 1.2
+    correction_gain: float = 0.4
+    reach_posture: tuple[float, ...] = (1.2, 1.1, 0.5, 1.1, 0.0, 0.13, 0.0)
+    reach_weights: tuple[float, ...] = (1.0, 1.0, 1.0, 1.0, 4.0, 4.0, 4.0)
+    ik_seeds: tuple[tuple[float, ...], ...] = (
+        (1.2, 1.1, 0.5, 1.1, 0.0, 0.13, 0.0),
+        (1.7, 1.3, 1.1, 0.5, 0.0, 0.13, 0.0),
+    )
+
+
+@dataclass(frozen=True)
+class PlannerState:
+    """What the planner remembers between control steps (immutable; replaced each step)."""
+
+    t: float = 0.0                     # seconds since the current target appeared
+    T: float = 0.0                     # path duration (s)
+    coef: np.ndarray | None = None     # (6, 7) quintic coefficients of z(t)
+    goal: np.ndarray | None = None     # goal posture (radians), corrected after the path
+    target: np.ndarray | None = None   # world target (metres)
+    a_prev: np.ndarray | None = None   # last commanded activation (32,)
+
+
+def quintic(z0: np.ndarray, v0: np.ndarray, a0: np.ndarray, zf: np.ndarray,
+            T: float) -> np.ndarray:
+    """Coefficients (6, n) of the minimum-jerk path from (z0, v0, a0) to (zf, 0, 0) in T s."""
+    d = zf - z0
+    c3 = (20 * d - 12 * v0 * T - 3 * a0 * T**2) / (2 * T**3)
+    c4 = (-30 * d + 16 * v0 * T + 3 * a0 * T**2) / (2 * T**4)
+    c5 = (12 * d - 6 * v0 * T - a0 * T**2) / (2 * T**5)
+    return np.stack([z0, v0, a0 / 2, c3, c4, c5])
+
+
+def eval_quintic(coef: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Position, velocity and acceleration of the path at time t."""
+    p = np.array([1, t, t**2, t**3, t**4, t**5])
+    v = np.array([0, 1, 2 * t, 3 * t**2, 4 * t**3, 5 * t**4])
+    a = np.array([0, 0, 2, 6 * t, 12 * t**2, 20 * t**3])
+    return p @ coef, v @ coef, a @ coef
+
+
+def box_qp(H: np.ndarray, g: np.ndarray, x0: np.ndarray, lo: float = 0.0, hi: float = 1.0,
+           iters: int = 100) -> np.ndarray:
+    """min 1/2 x'Hx - g'x subject to lo <= x <= hi (H positive definite).
+
+    Primal active set, warm-started from x0: variables on a bound stay fixed until
+    their multiplier says they should leave it.
+    """
+    x = np.clip(np.asarray(x0, dtype=float), lo, hi)
+    fixed = (x <= lo) | (x >= hi)
+    for _ in range(iters):
+        free = ~fixed
+        xf = x.copy()
+        if free.any():
+            rhs = g[free] - H[np.ix_(free, fixed)] @ x[fixed]
+            xf[free] = np.linalg.solve(H[np.ix_(free, free)], rhs)
+        step = xf - x
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ratio = np.where(step > 1e-15, (hi - x) / step,
+                             np.where(step < -1e-15, (lo - x) / step, np.inf))
+        ratio[fixed] = np.inf
+        k = int(np.argmin(ratio))
+        if ratio[k] < 1.0:
+            # Blocked by a bound: move to it and fix the blocking variable there.
+            x = x + ratio[k] * step
+            x[k] = hi if step[k] > 0 else lo
+            fixed[k] = True
+            continue
+        x = xf
+        grad = H @ x - g
+        # Multipliers: at lo the gradient must be >= 0, at hi <= 0.
+        wrong = np.where(fixed & (x <= lo), -grad, np.where(fixed & (x >= hi), grad, 0.0))
+        j = int(np.argmax(wrong))
+        if wrong[j] <= 1e-12:
+            break
+        fixed[j] = False
+    return np.clip(x, lo, hi)
+
+
+class PlannerUser:
+    """Inverse kinematics + minimum-jerk path + inverse dynamics + static optimization."""
+
+    name = "planner"
+
+    def __init__(self, scene: Scene, config: PlannerConfig = PlannerConfig()):
+        self.config = config
+        self.muscles = MuscleParams(scene.model, scene.muscle_ids)
+        self._ik_cache: dict[tuple, np.ndarray] = {}
+        self._ik_data = scene.make_data()
+        self._dense_moment = np.zeros((len(scene.muscle_ids), scene.model.nv))
+        self._PT = np.ascontiguousarray(scene.P.T)               # (7, nv) rows for mj_mulM
+        self._MP = np.zeros((scene.P.shape[1], scene.model.nv))  # rows of (M P)^T
+        m = scene.model
+        self._tau_act = m.actuator_dynprm[scene.muscle_ids, 0]
+        self._tau_deact = m.actuator_dynprm[scene.muscle_ids, 1]
+        self._rest_activation: np.ndarray | None = None
+
+    # -- kinematics ------------------------------------------------------------------
+    def goal_posture(self, scene: Scene, target: np.ndarray) -> np.ndarray:
+        """Free-joint angles that put the tip on ``target``; deterministic and cached."""
+        key = tuple(np.round(target, 5))
+        if key not in self._ik_cache:
+            c = self.config
+            pref, w = np.array(c.reach_posture), np.array(c.reach_weights)
+            best, best_cost = None, np.inf
+            for seed in map(np.array, c.ik_seeds):
+                r = solve_ik(scene, target, seed, pref, data=self._ik_data, joint_weights=w)
+                cost = max(r.error - 1e-3, 0.0) * 1e3 + np.sum(w * (r.z - pref) ** 2) * 1e-3
+                if cost < best_cost:
+                    best, best_cost = r.z, cost
+            self._ik_cache[key] = best
+        return self._ik_cache[key]
+
+    # -- dynamics ----------------------------------------------------------------------
+    def _muscle_problem(self, scene: Scene, d: mujoco.MjData, zdd: np.ndarray):
+        """(A, b): reduced torque = A @ activation + b, and the torque needed for zdd."""
+        m, P = scene.model, scene.P
+        for k in range(P.shape[1]):
+            mujoco.mj_mulM(m, d, self._MP[k], self._PT[k])
+        Mz = self._MP @ P
+        hz = P.T @ (d.qfrc_bias - d.qfrc_passive)
+        tau = Mz @ zdd + hz
+        mujoco.mju_sparse2dense(self._dense_moment, d.actuator_moment, d.moment_rownnz,
+                                d.moment_rowadr, d.moment_colind)
+        Rz = P.T @ self._dense_moment[scene.muscle_ids].T        # (7, 32)
+        ids = scene.muscle_ids
+        gain = self.muscles.gain(d.actuator_length[ids], d.actuator_velocity[ids])
+        bias = self.muscles.bias(d.actuator_length[ids])
+        return Rz * gain, tau - Rz @ bias
+
+    def _solve_activation(self, A: np.ndarray, rhs: np.ndarray, a_prev: np.ndarray) -> np.ndarray:
+        c = self.config
+        n = A.shape[1]
+        H = A.T @ A + (c.effort_weight + c.rate_weight) * np.eye(n)
+        g = A.T @ rhs + c.rate_weight * a_prev
+        return box_qp(H, g, a_prev)
+
+    def _excitation(self, a_now: np.ndarray, a_want: np.ndarray) -> np.ndarray:
+        """Control that brings first-order activation dynamics from a_now to a_want in one step."""
+        rising = a_want > a_now
+        tau = np.where(rising, self._tau_act * (0.5 + 1.5 * a_now),
+                       self._tau_deact / (0.5 + 1.5 * a_now))
+        e = np.exp(-CONTROL_DT / tau)
+        return np.clip((a_want - a_now * e) / (1.0 - e), 0.0, 1.0)
+
+    # -- Controller protocol -----------------------------------------------------------
+    def initial(self, scene: Scene, data: mujoco.MjData):
+        scene.set_posture(data, scene.rest_z)
+        if self._rest_activation is None:
+            a = np.zeros(len(scene.muscle_ids))
+            for _ in range(5):
+                data.act[scene.muscle_ids] = a
+                mujoco.mj_forward(scene.model, data)
+                A, rhs = self._muscle_problem(scene, data, np.zeros(scene.P.shape[1]))
+                a = self._solve_activation(A, rhs, a)
+            self._rest_activation = a
+        a = self._rest_activation.copy()
+        goal = scene.rest_z.copy()
+        rest = np.zeros_like(goal)
+        state = PlannerState(coef=quintic(goal, rest, rest, goal, 1.0), T=1.0,
+                             goal=goal, target=None, a_prev=a)
+        return state, a
+
+    def start(self, scene: Scene, data: mujoco.MjData, state: PlannerState,
+              target: np.ndarray) -> PlannerState:
+        c = self.config
+        z0, v0 = scene.z(data), scene.zdot(data)
+        # Continue the previous path's acceleration so the muscles do not jump.
+        a0 = eval_quintic(state.coef, state.t)[2] if state.t < state.T else np.zeros_like(z0)
+        goal = self.goal_posture(scene, target)
+        dist = float(np.linalg.norm(target - scene.tip(data)))
+        T = c.move_time_base + c.move_time_per_m * dist
+        return replace(state, t=0.0, T=T, coef=quintic(z0, v0, a0, goal, T), goal=goal.copy(),
+                       target=np.asarray(target, dtype=float))
+
+    def act(self, scene: Scene, d: mujoco.MjData, state: PlannerState,
+            rng: np.random.Generator) -> tuple[np.ndarray, PlannerState]:
+        c = self.config
+        goal = state.goal
+        if state.t < state.T:
+            zd, vd, ad = eval_quintic(state.coef, state.t)
+        else:
+            if state.target is not None:
+                J = tip_jacobian(scene, d)
+                err = state.target - d.site_xpos[scene.tip_site]
+                goal = goal + c.correction_gain * (J.T @ np.linalg.solve(
+                    J @ J.T + 1e-4 * np.eye(3), err))
+            zd, vd, ad = goal, np.zeros_like(goal), np.zeros_like(goal)
+        kd = 2.0 * c.damping_ratio * np.sqrt(c.kp)
+        zdd = ad + c.kp * (zd - scene.z(d)) + kd * (vd - scene.zdot(d))
+        A, rhs = self._muscle_problem(scene, d, zdd)
+        a_want = self._solve_activation(A, rhs, state.a_prev)
+        u = self._excitation(d.act[scene.muscle_ids], a_want)
+        if c.noise > 0:
+            u = np.clip(u * (1.0 + c.noise * rng.standard_normal(len(u))), 0.0, 1.0)
+        return u, replace(state, t=state.t + CONTROL_DT, goal=goal, a_prev=a_want)

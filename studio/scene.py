@@ -1,0 +1,312 @@
+"""The physical scene: the myo-sim arm, a VR controller, the eye point, the canvas and buttons.
+
+The scene knows nothing of tasks or fatigue. It builds one compiled MuJoCo model
+and exposes named quantities (free joints, muscles, the controller tip, button
+positions) that users and tasks read. Buttons are mocap bodies, so a new layout
+moves them without recompiling.
+
+Frame (from myo-sim): the body faces -y, the user's right is -x, up is +z.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import warnings
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import mujoco
+import numpy as np
+
+from .geometry import CANVAS, Canvas, Layout
+
+FREE_JOINTS = ("elv_angle", "shoulder_elv", "shoulder_rot", "elbow_flexion",
+               "pro_sup", "deviation", "flexion")
+MUSCLES = ("DELT1", "DELT2", "DELT3", "SUPSP", "INFSP", "SUBSC", "TMIN", "TMAJ",
+           "PECM1", "PECM2", "PECM3", "LAT1", "LAT2", "LAT3", "CORB",
+           "TRIlong", "TRIlat", "TRImed", "ANC", "SUP", "BIClong", "BICshort", "BRA", "BRD",
+           "ECRL", "ECRB", "ECU", "FCR", "FCU", "PL", "PT", "PQ")
+SHOULDER_MUSCLES = MUSCLES[:15]
+FINGER_JOINTS = ("cmc_flexion", "cmc_abduction", "mp_flexion_r", "ip_flexion_r")
+MAX_BUTTONS = 5
+PARK = np.array([0.0, 5.0, -5.0])  # where unused buttons wait, far from everything
+
+# A relaxed posture: upper arm slightly forward, forearm raised, controller in front of the hip.
+REST_POSTURE = {"elv_angle": 0.6, "shoulder_elv": 0.3, "shoulder_rot": 0.0,
+                "elbow_flexion": 1.2, "pro_sup": 0.0, "deviation": 0.0, "flexion": 0.0}
+
+
+@dataclass(frozen=True)
+class SceneConfig:
+    """Everything that shapes the physical scene (and so its hash).
+
+    eye_offset: eye point relative to the ``head`` body origin (metres, world axes).
+    controller_mass: kg. tip_length: metres from the third metacarpal's origin along
+    the hand's long axis to the controller tip. contacts: keep arm-versus-torso
+    contacts (bones never collide with each other).
+    """
+
+    canvas: Canvas = CANVAS
+    eye_offset: tuple[float, float, float] = (0.0, -0.08, 0.06)
+    controller_mass: float = 0.13
+    tip_length: float = 0.27
+    contacts: bool = True
+    timestep: float = 0.002
+    rest_posture: tuple[tuple[str, float], ...] = tuple(REST_POSTURE.items())
+
+
+# contype/conaffinity bits: torso and head geoms collide with arm geoms only.
+_BODY_BIT, _ARM_BIT = 2, 4
+
+
+def _load_arm_spec() -> mujoco.MjSpec:
+    import myo_sim
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return myo_sim.load_spec("myoarm")
+
+
+def build_spec(config: SceneConfig = SceneConfig()) -> mujoco.MjSpec:
+    """The editable spec of the scene: the pruned arm plus controller, eye, canvas, buttons."""
+    spec = _load_arm_spec()
+    spec.option.timestep = config.timestep
+
+    # Prune the hand: its muscles, their tendons and the finger joints.
+    keep = set(MUSCLES)
+    for act in list(spec.actuators):
+        if act.name not in keep:
+            tendon = spec.tendon(act.target)
+            spec.delete(act)
+            if tendon is not None:
+                spec.delete(tendon)
+    arm_joints = {j + "_r" for j in FREE_JOINTS}
+    free_body = None
+    for joint in list(spec.joints):
+        if joint.name == "flexion_r":
+            free_body = joint.parent
+    finger_root_bodies = set()
+    for joint in list(spec.joints):
+        body = joint.parent
+        if body is not free_body and _is_below(body, free_body):
+            finger_root_bodies.add(body.name)
+            spec.delete(joint)
+    del arm_joints, finger_root_bodies
+
+    # Contacts: only torso/head against the arm and controller.
+    # The humerus head sits inside the thorax capsules at the shoulder, so it is left out.
+    arm_bodies = {"ulna_r", "radius_r"}
+    for geom in spec.geoms:
+        body = geom.parent.name
+        if not config.contacts or geom.contype == 0 and geom.conaffinity == 0:
+            geom.contype, geom.conaffinity = 0, 0
+        elif body in ("torso", "head", "neck"):
+            geom.contype, geom.conaffinity = _BODY_BIT, 0
+        elif body in arm_bodies:
+            geom.contype, geom.conaffinity = 0, _BODY_BIT
+        else:
+            geom.contype, geom.conaffinity = 0, 0
+
+    # The controller, welded to the hand along its long axis (measured at qpos0).
+    axis_local, grip_local = _hand_axis(spec)
+    hand = spec.body("thirdmc_r")
+    ctrl = hand.add_body(name="controller", pos=grip_local)
+    tip = axis_local * config.tip_length - grip_local
+    ctrl.add_geom(name="controller_grip", type=mujoco.mjtGeom.mjGEOM_CAPSULE,
+                  fromto=np.r_[0.0, 0.0, 0.0, tip * 0.55], size=[0.022, 0, 0],
+                  mass=config.controller_mass, rgba=[0.15, 0.15, 0.18, 1],
+                  contype=0, conaffinity=_BODY_BIT if config.contacts else 0)
+    ctrl.add_geom(name="controller_nose", type=mujoco.mjtGeom.mjGEOM_CAPSULE,
+                  fromto=np.r_[tip * 0.55, tip], size=[0.012, 0, 0], mass=1e-4,
+                  rgba=[0.9, 0.5, 0.1, 1], contype=0, conaffinity=0)
+    ctrl.add_site(name="tip", pos=tip, size=[0.008, 0, 0], rgba=[1, 0.2, 0.1, 1])
+
+    # The eye point on the head; the canvas is placed from it.
+    eye = _eye_world(config)
+    spec.body("head").add_site(name="eye", pos=_arm_geometry()["head_rot"].T @ np.asarray(config.eye_offset),
+                               size=[0.01, 0, 0], rgba=[0.1, 0.6, 1, 1])
+    centre = eye + np.array([0.0, -config.canvas.distance, 0.0])
+    c = config.canvas
+    canvas = spec.worldbody.add_body(name="canvas", pos=centre)
+    canvas.add_geom(name="canvas_panel", type=mujoco.mjtGeom.mjGEOM_BOX,
+                    size=[c.width / 2, 0.002, c.height / 2], pos=[0, 0.006, 0],
+                    rgba=[0.85, 0.88, 0.92, 0.35], contype=0, conaffinity=0, mass=0)
+    for i in range(MAX_BUTTONS):
+        b = spec.worldbody.add_body(name=f"button_{i}", mocap=True, pos=PARK)
+        b.add_geom(name=f"button_{i}", type=mujoco.mjtGeom.mjGEOM_BOX,
+                   size=[c.button_size / 2, 0.004, c.button_size / 2],
+                   rgba=[0.2, 0.5, 0.9, 1], contype=0, conaffinity=0)
+        b.add_site(name=f"button_{i}", size=[0.005, 0, 0])
+    target = spec.worldbody.add_body(name="target", mocap=True, pos=PARK)
+    target.add_geom(name="target", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.015, 0, 0],
+                    rgba=[1, 0.1, 0.1, 1], contype=0, conaffinity=0)
+    return spec
+
+
+def _is_below(body, ancestor) -> bool:
+    """True when ``body`` sits in the kinematic subtree under ``ancestor``."""
+    if ancestor is None:
+        return False
+    node = body.parent
+    while node is not None and node.name != "world":
+        if node is ancestor:
+            return True
+        node = node.parent
+    return False
+
+
+_GEOMETRY_CACHE: dict = {}
+
+
+def _arm_geometry() -> dict:
+    """Hand axis, grip and eye position of the unedited arm at qpos0 (computed once)."""
+    if not _GEOMETRY_CACHE:
+        spec = _load_arm_spec()
+        model = spec.compile()
+        data = mujoco.MjData(model)
+        mujoco.mj_forward(model, data)
+        hand = data.body("thirdmc_r")
+        rot = hand.xmat.reshape(3, 3)
+        axis_world = data.site("MFtip_r").xpos - data.body("lunate_r").xpos
+        axis_world /= np.linalg.norm(axis_world)
+        palm_world = 0.5 * (data.body("lunate_r").xpos + data.site("MFtip_r").xpos)
+        _GEOMETRY_CACHE.update(
+            axis_local=rot.T @ axis_world,
+            grip_local=rot.T @ (palm_world - hand.xpos) * 0.5,
+            head=data.body("head").xpos.copy(),
+            head_rot=data.body("head").xmat.reshape(3, 3).copy())
+    return _GEOMETRY_CACHE
+
+
+def _hand_axis(spec) -> tuple[np.ndarray, np.ndarray]:
+    g = _arm_geometry()
+    return g["axis_local"], g["grip_local"]
+
+
+def _eye_world(config: SceneConfig) -> np.ndarray:
+    return _arm_geometry()["head"] + np.asarray(config.eye_offset)
+
+
+class Scene:
+    """A compiled scene with named indices. One Scene, many MjData (one per rollout)."""
+
+    def __init__(self, config: SceneConfig = SceneConfig()):
+        self.config = config
+        self.canvas = config.canvas
+        self.model = build_spec(config).compile()
+        m = self.model
+        self.free_joint_ids = np.array([m.joint(j + "_r").id for j in FREE_JOINTS])
+        self.free_qpos = m.jnt_qposadr[self.free_joint_ids]
+        self.free_dof = m.jnt_dofadr[self.free_joint_ids]
+        self.muscle_ids = np.array([m.actuator(n).id for n in MUSCLES])
+        assert list(self.muscle_ids) == list(range(len(MUSCLES))), "muscles must come first"
+        self.shoulder_muscle_ids = np.arange(len(SHOULDER_MUSCLES))
+        self.tip_site = m.site("tip").id
+        self.eye_site = m.site("eye").id
+        self.button_mocap = np.array([m.body_mocapid[m.body(f"button_{i}").id]
+                                      for i in range(MAX_BUTTONS)])
+        self.button_geoms = np.array([m.geom(f"button_{i}").id for i in range(MAX_BUTTONS)])
+        self.target_mocap = m.body_mocapid[m.body("target").id]
+        self.P = self._coupling_matrix()
+        self.joint_range = m.jnt_range[self.free_joint_ids].copy()
+        self.rest_z = np.array([dict(config.rest_posture)[j] for j in FREE_JOINTS])
+        self.canvas_centre = m.body("canvas").pos.copy()
+        self.canvas_right = np.array([-1.0, 0.0, 0.0])  # the user's right is -x
+        self.canvas_up = np.array([0.0, 0.0, 1.0])
+        self.canvas_normal = np.array([0.0, 1.0, 0.0])  # from the canvas towards the user
+        self.max_force = m.actuator_gainprm[self.muscle_ids, 2].copy()  # newtons
+
+    # -- structure ---------------------------------------------------------------------
+    def _coupling_matrix(self) -> np.ndarray:
+        """P (nq x 7) with qpos = P @ z for the 7 free joints z (coupled joints are linear)."""
+        m = self.model
+        P = np.zeros((m.nq, len(FREE_JOINTS)))
+        for k, adr in enumerate(self.free_qpos):
+            P[adr, k] = 1.0
+        col_of = {int(a): k for k, a in enumerate(self.free_qpos)}
+        for e in range(m.neq):
+            if m.eq_type[e] != mujoco.mjtEq.mjEQ_JOINT:
+                continue
+            dep = m.jnt_qposadr[m.eq_obj1id[e]]
+            ind = m.jnt_qposadr[m.eq_obj2id[e]]
+            coef = m.eq_data[e, :5]
+            if not (abs(coef[0]) < 1e-12 and np.allclose(coef[2:], 0)):
+                raise RuntimeError(f"equality {m.eq(e).name} is not linear: {coef}")
+            P[dep, col_of[int(ind)]] = coef[1]
+        if np.any(m.qpos0 != 0):
+            raise RuntimeError("coupling assumes qpos0 == 0")
+        return P
+
+    @cached_property
+    def hash(self) -> str:
+        """A short fingerprint of everything that changes the physics of this scene."""
+        m = self.model
+        h = hashlib.sha256()
+        h.update(repr(self.config).encode())
+        h.update(mujoco.__version__.encode())
+        for arr in (m.body_pos, m.body_quat, m.body_mass, m.jnt_range, m.dof_damping,
+                    m.actuator_gainprm, m.actuator_biasprm, m.actuator_dynprm,
+                    m.tendon_lengthspring, m.geom_size, m.opt.timestep):
+            h.update(np.ascontiguousarray(arr, dtype=np.float64).tobytes())
+        return h.hexdigest()[:16]
+
+    # -- state -------------------------------------------------------------------------
+    def make_data(self) -> mujoco.MjData:
+        return mujoco.MjData(self.model)
+
+    def set_posture(self, data: mujoco.MjData, z: np.ndarray) -> None:
+        """Place the arm at free-joint angles z (radians), at rest, and run kinematics."""
+        data.qpos[:] = self.P @ np.asarray(z, dtype=float)
+        data.qvel[:] = 0.0
+        mujoco.mj_forward(self.model, data)
+
+    def z(self, data: mujoco.MjData) -> np.ndarray:
+        return data.qpos[self.free_qpos].copy()
+
+    def zdot(self, data: mujoco.MjData) -> np.ndarray:
+        return data.qvel[self.free_dof].copy()
+
+    def tip(self, data: mujoco.MjData) -> np.ndarray:
+        return data.site_xpos[self.tip_site].copy()
+
+    def eye(self, data: mujoco.MjData) -> np.ndarray:
+        return data.site_xpos[self.eye_site].copy()
+
+    def activations(self, data: mujoco.MjData) -> np.ndarray:
+        return data.act[self.muscle_ids].copy()
+
+    # -- canvas and buttons ------------------------------------------------------------
+    def uv_to_world(self, uv: np.ndarray) -> np.ndarray:
+        uv = np.atleast_2d(np.asarray(uv, dtype=float))
+        return self.canvas_centre + uv[:, :1] * self.canvas_right + uv[:, 1:2] * self.canvas_up
+
+    def cell_world(self, cell: int) -> np.ndarray:
+        """World position (metres) of a cell's centre on the canvas surface."""
+        return self.uv_to_world(self.canvas.cell_uv(cell))[0]
+
+    def cells_world(self) -> np.ndarray:
+        return self.uv_to_world([self.canvas.cell_uv(c) for c in range(self.canvas.n_cells)])
+
+    def show_buttons(self, data: mujoco.MjData, layout: Layout | None,
+                     only: int | None = None) -> None:
+        """Move the button bodies to a layout (no recompile).
+
+        With ``only``, just that button is shown; unused and hidden buttons are parked.
+        """
+        cells = () if layout is None else layout.cells
+        for i in range(MAX_BUTTONS):
+            shown = i < len(cells) and (only is None or i == only)
+            data.mocap_pos[self.button_mocap[i]] = self.cell_world(cells[i]) if shown else PARK
+
+    def show_target(self, data: mujoco.MjData, pos: np.ndarray | None) -> None:
+        data.mocap_pos[self.target_mocap] = PARK if pos is None else pos
+
+
+_SCENES: dict[SceneConfig, Scene] = {}
+
+
+def get_scene(config: SceneConfig = SceneConfig()) -> Scene:
+    """A process-wide compiled scene per configuration (compiling takes about a second)."""
+    if config not in _SCENES:
+        _SCENES[config] = Scene(config)
+    return _SCENES[config]

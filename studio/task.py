@@ -1,0 +1,84 @@
+"""Button-press tasks: which buttons appear, in what order, and what counts as a press.
+
+A task knows cells and seconds, never MuJoCo. The three-button task shows the
+layout's buttons one after another in layout order; the five-button task shows
+all five buttons and asks for three seeded sequences with non-uniform button
+frequencies (nine presses).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .geometry import Layout, LayoutError
+
+TASKS = ("three", "five")
+CONTROL_DT = 0.05          # seconds per control step (frame skip 25 at 2 ms)
+PRESS_TIMEOUT_S = 15.0     # a button not pressed within this fails the trial
+FAIL_PENALTY = 100.0       # effort added for a failed trial (typical F is 1-3)
+PRESS_RADIUS = 0.02        # metres from the button centre that count as a press
+
+# Five-button task: how often each button is used (button 0 most often).
+FIVE_FREQUENCIES = (0.35, 0.25, 0.2, 0.12, 0.08)
+FIVE_SEQUENCES = 3
+FIVE_SEQUENCE_LENGTH = 3
+
+
+@dataclass(frozen=True)
+class Task:
+    """A button-press task.
+
+    name: 'three' or 'five'. n_buttons: buttons on the layout. show_all: every
+    button visible at once (five) or only the active one (three). press_radius:
+    metres. timeout_s: seconds allowed per button.
+    """
+
+    name: str
+    n_buttons: int
+    show_all: bool
+    press_radius: float = PRESS_RADIUS
+    timeout_s: float = PRESS_TIMEOUT_S
+
+    def sequence(self, layout: Layout, seed: int = 0) -> tuple[int, ...]:
+        """Button indices in the order they must be pressed."""
+        self.check(layout)
+        if self.name == "three":
+            return tuple(range(len(layout)))
+        return five_button_sequence(seed)
+
+    def check(self, layout: Layout) -> None:
+        if len(layout) != self.n_buttons:
+            raise LayoutError(f"layout {layout} has {len(layout)} buttons; the {self.name}-button "
+                              f"task expects {self.n_buttons}")
+
+
+def get_task(name: str) -> Task:
+    if name == "three":
+        return Task("three", 3, show_all=False)
+    if name == "five":
+        return Task("five", 5, show_all=True)
+    raise LayoutError(f"unknown task {name!r}; expected one of {', '.join(TASKS)}")
+
+
+def five_button_sequence(seed: int) -> tuple[int, ...]:
+    """Three seeded sequences of three presses each, buttons drawn by FIVE_FREQUENCIES.
+
+    Consecutive presses never repeat a button (a repeat would be no movement).
+    """
+    rng = np.random.default_rng([seed, 5])
+    p = np.asarray(FIVE_FREQUENCIES)
+    out: list[int] = []
+    for _ in range(FIVE_SEQUENCES * FIVE_SEQUENCE_LENGTH):
+        q = p.copy()
+        if out:
+            q[out[-1]] = 0.0
+        out.append(int(rng.choice(len(p), p=q / q.sum())))
+    return tuple(out)
+
+
+def usage_frequencies(sequence: tuple[int, ...], n_buttons: int) -> np.ndarray:
+    """Empirical fraction of presses per button."""
+    counts = np.bincount(np.asarray(sequence), minlength=n_buttons).astype(float)
+    return counts / counts.sum()
