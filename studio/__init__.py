@@ -1,0 +1,13 @@
+"""Fatigue Studio: a simulated muscle-actuated arm scores and optimizes VR button layouts.
+
+The headless API reads like the workflow::
+
+    from studio import Layout, evaluate
+    result = evaluate(Layout((8, 9, 10)), task="three", user="planner", trials=3, seed=0)
+    result.mean, [b.mean for b in result.per_button]
+"""
+
+from .evaluation import Evaluation, costmap, evaluate
+from .geometry import CANVAS, Canvas, Layout, LayoutError
+
+__all__ = ["CANVAS", "Canvas", "Evaluation", "Layout", "LayoutError", "costmap", "evaluate"]

@@ -12,8 +12,10 @@ from typing import Iterable, Sequence
 
 import numpy as np
 
+from .errors import StudioError
 
-class LayoutError(ValueError):
+
+class LayoutError(StudioError):
     """A layout, cell or task that is not valid; the message names the value."""
 
 

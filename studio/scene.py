@@ -59,12 +59,36 @@ class SceneConfig:
 _BODY_BIT, _ARM_BIT = 2, 4
 
 
+class _quiet_attach:
+    """Silence myo-sim's harmless 'empty prefix' attach warning (Python and C level)."""
+
+    def __enter__(self):
+        self._warnings = warnings.catch_warnings()
+        self._warnings.__enter__()
+        warnings.filterwarnings("ignore", message="Attaching a spec with an empty prefix")
+        self._previous = mujoco.get_mju_user_warning()
+        mujoco.set_mju_user_warning(self._filter)
+        return self
+
+    def _filter(self, message: str) -> None:
+        if "empty prefix" not in message:
+            (self._previous or (lambda m: warnings.warn(m)))(message)
+
+    def __exit__(self, *exc):
+        mujoco.set_mju_user_warning(self._previous)
+        self._warnings.__exit__(*exc)
+
+
 def _load_arm_spec() -> mujoco.MjSpec:
     import myo_sim
 
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
+    with _quiet_attach():
         return myo_sim.load_spec("myoarm")
+
+
+def _compile(spec: mujoco.MjSpec) -> mujoco.MjModel:
+    with _quiet_attach():
+        return spec.compile()
 
 
 def build_spec(config: SceneConfig = SceneConfig()) -> mujoco.MjSpec:
@@ -162,7 +186,7 @@ def _arm_geometry() -> dict:
     """Hand axis, grip and eye position of the unedited arm at qpos0 (computed once)."""
     if not _GEOMETRY_CACHE:
         spec = _load_arm_spec()
-        model = spec.compile()
+        model = _compile(spec)
         data = mujoco.MjData(model)
         mujoco.mj_forward(model, data)
         hand = data.body("thirdmc_r")
@@ -193,7 +217,7 @@ class Scene:
     def __init__(self, config: SceneConfig = SceneConfig()):
         self.config = config
         self.canvas = config.canvas
-        self.model = build_spec(config).compile()
+        self.model = _compile(build_spec(config))
         m = self.model
         self.free_joint_ids = np.array([m.joint(j + "_r").id for j in FREE_JOINTS])
         self.free_qpos = m.jnt_qposadr[self.free_joint_ids]

@@ -44,9 +44,9 @@ class Task:
     def sequence(self, layout: Layout, seed: int = 0) -> tuple[int, ...]:
         """Button indices in the order they must be pressed."""
         self.check(layout)
-        if self.name == "three":
-            return tuple(range(len(layout)))
-        return five_button_sequence(seed)
+        if self.name == "five":
+            return five_button_sequence(seed)
+        return tuple(range(len(layout)))
 
     def check(self, layout: Layout) -> None:
         if len(layout) != self.n_buttons:

@@ -1,0 +1,221 @@
+"""Evaluate a layout: N seeded trials of a simulated user, reduced to effort statistics.
+
+F (sequence effort) = sum over control steps of C_eff from 3CC-r; F_i sums the
+steps of the transition to button i (from rest for the first, from the previous
+button after). A button not pressed within the task's timeout fails the trial
+and adds FAIL_PENALTY to that transition. Trial k of ``evaluate(seed=S)`` uses
+trial seed S + k, so two layouts evaluated with the same seed see the same noise
+draws (paired comparisons).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import asdict, dataclass, replace
+from typing import Callable
+
+import numpy as np
+
+from . import fatigue
+from .errors import StudioError
+from .geometry import CANVAS, Layout, LayoutError
+from .scene import Scene, get_scene
+from .simulate import Controller, Rollout, run_rollout
+from .task import CONTROL_DT, FAIL_PENALTY, Task, get_task
+
+USERS = ("planner", "rl")
+EFFORT_MODELS = ("3cc-r", "ce")
+COSTMAP_TIMEOUT_S = 4.0   # a cost-map press counts when it happens within 4 s
+
+
+class UserError(StudioError):
+    """A simulated user that cannot be made (unknown name, missing or stale policy)."""
+
+
+_USERS: dict[tuple[str, str], Controller] = {}
+
+
+def get_user(name: str, scene: Scene | None = None) -> Controller:
+    """The simulated user called ``name`` for ``scene`` (one instance per process)."""
+    scene = scene or get_scene()
+    key = (name, scene.hash)
+    if key not in _USERS:
+        if name == "planner":
+            from .planner import PlannerUser
+            _USERS[key] = PlannerUser(scene)
+        elif name == "rl":
+            from .rl_user import load_rl_user   # raises UserError with the training command
+            _USERS[key] = load_rl_user(scene)
+        else:
+            raise UserError(f"unknown user {name!r}; expected one of {', '.join(USERS)}")
+    return _USERS[key]
+
+
+def rollout_effort(rollout: Rollout, model: str = "3cc-r") -> np.ndarray:
+    """Effort per transition of one rollout (with the failure penalty), by effort model."""
+    if model == "3cc-r":
+        return rollout.transition_efforts
+    if model == "ce":
+        f = np.array([fatigue.consumed_endurance(s.shoulder_load, rollout.dt).sum()
+                      for s in rollout.segments])
+        f[[not s.pressed for s in rollout.segments]] += FAIL_PENALTY
+        return f
+    raise LayoutError(f"unknown effort model {model!r}; expected one of {', '.join(EFFORT_MODELS)}")
+
+
+@dataclass(frozen=True)
+class ButtonEffort:
+    button: int
+    cell: int
+    mean: float
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """The result of ``evaluate``: per-trial efforts and their summary."""
+
+    layout: tuple[int, ...]
+    user: str
+    task: str
+    trials: int
+    seed: int
+    effort_model: str
+    per_trial: tuple[float, ...]
+    per_button: tuple[ButtonEffort, ...]
+    success_rate: float          # fraction of trials in which every button was pressed
+    press_rate: float            # fraction of all required presses that happened
+    completion_time_s: float     # mean seconds to finish a trial
+    wall_s: float
+
+    @property
+    def mean(self) -> float:
+        return float(np.mean(self.per_trial))
+
+    @property
+    def std(self) -> float:
+        return float(np.std(self.per_trial, ddof=1)) if len(self.per_trial) > 1 else 0.0
+
+    def to_json(self) -> dict:
+        return {
+            "layout": list(self.layout), "user": self.user, "task": self.task,
+            "trials": self.trials, "seed": self.seed, "effort_model": self.effort_model,
+            "effort": {"mean": self.mean, "std": self.std, "per_trial": list(self.per_trial)},
+            "per_button": [asdict(b) for b in self.per_button],
+            "success_rate": self.success_rate, "press_rate": self.press_rate,
+            "completion_time_s": self.completion_time_s, "wall_s": self.wall_s,
+        }
+
+
+def summarize(layout: Layout, task: Task, rollouts: list[Rollout], seed: int,
+              effort_model: str, wall_s: float) -> Evaluation:
+    """Reduce rollouts of one layout to an Evaluation."""
+    n = len(layout)
+    per_trial, per_button, presses, required = [], np.zeros(n), 0, 0
+    for r in rollouts:
+        f = rollout_effort(r, effort_model)
+        per_trial.append(float(f.sum()))
+        for seg, fi in zip(r.segments, f):
+            per_button[seg.button] += fi
+        presses += sum(s.pressed for s in r.segments)
+        required += len(r.sequence)
+    per_button /= len(rollouts)
+    return Evaluation(
+        layout=layout.cells, user=rollouts[0].user, task=task.name, trials=len(rollouts),
+        seed=seed, effort_model=effort_model, per_trial=tuple(per_trial),
+        per_button=tuple(ButtonEffort(i, layout.cells[i], float(per_button[i])) for i in range(n)),
+        success_rate=float(np.mean([r.success for r in rollouts])),
+        press_rate=presses / required,
+        completion_time_s=float(np.mean([r.completion_time for r in rollouts])),
+        wall_s=wall_s)
+
+
+def check_trials(trials: int) -> int:
+    if isinstance(trials, bool) or not isinstance(trials, (int, np.integer)) or trials < 1:
+        raise LayoutError(f"trials {trials!r} is not a positive integer; expected 1 or more")
+    return int(trials)
+
+
+def evaluate(layout: Layout | str | tuple, task: str | Task = "three", user: str = "planner",
+             trials: int = 3, seed: int = 0, effort_model: str = "3cc-r",
+             scene: Scene | None = None) -> Evaluation:
+    """Run ``trials`` seeded trials of ``user`` on ``layout`` and summarize their effort."""
+    task = get_task(task) if isinstance(task, str) else task
+    if isinstance(layout, str):
+        layout = Layout.parse(layout, task.n_buttons)
+    elif not isinstance(layout, Layout):
+        layout = Layout.of(layout)
+    task.check(layout)
+    trials = check_trials(trials)
+    if effort_model not in EFFORT_MODELS:
+        raise LayoutError(f"unknown effort model {effort_model!r}; "
+                          f"expected one of {', '.join(EFFORT_MODELS)}")
+    scene = scene or get_scene()
+    controller = get_user(user, scene)
+    t0 = time.perf_counter()
+    rollouts = [run_rollout(scene, controller, layout, task, seed + k) for k in range(trials)]
+    return summarize(layout, task, rollouts, seed, effort_model, time.perf_counter() - t0)
+
+
+SINGLE = Task("single", 1, show_all=False, timeout_s=COSTMAP_TIMEOUT_S)
+
+
+@dataclass(frozen=True)
+class CellCost:
+    cell: int
+    effort_mean: float | None    # mean F over the trials that pressed (None if none did)
+    success_rate: float
+    time_s: float | None         # mean seconds to the press over the trials that pressed
+
+
+def costmap(user: str = "planner", trials: int = 3, seed: int = 0, effort_model: str = "3cc-r",
+            scene: Scene | None = None,
+            progress: Callable[[int, int], None] | None = None) -> list[CellCost]:
+    """One button pressed from rest in each of the 18 cells (press within 4 s)."""
+    trials = check_trials(trials)
+    scene = scene or get_scene()
+    controller = get_user(user, scene)
+    out = []
+    for cell in range(CANVAS.n_cells):
+        layout = Layout((cell,))
+        rs = [run_rollout(scene, controller, layout, SINGLE, seed + k) for k in range(trials)]
+        ok = [r for r in rs if r.success]
+        out.append(CellCost(
+            cell=cell,
+            effort_mean=float(np.mean([rollout_effort(r, effort_model).sum() for r in ok]))
+            if ok else None,
+            success_rate=len(ok) / len(rs),
+            time_s=float(np.mean([r.completion_time for r in ok])) if ok else None))
+        if progress:
+            progress(cell + 1, CANVAS.n_cells)
+    return out
+
+
+def costmap_png(cells: list[CellCost], path: str, title: str = "Effort per cell") -> None:
+    """A 3x6 heatmap with the mean effort (and success when below 1) written in each cell."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rows, cols = CANVAS.rows, CANVAS.cols
+    grid = np.full((rows, cols), np.nan)
+    for c in cells:
+        if c.effort_mean is not None:
+            grid[c.cell // cols, c.cell % cols] = c.effort_mean
+    fig, ax = plt.subplots(figsize=(7.5, 3.6), dpi=120)
+    im = ax.imshow(grid, cmap="magma_r")
+    for c in cells:
+        r, k = divmod(c.cell, cols)
+        text = f"{c.effort_mean:.2f}" if c.effort_mean is not None else "fail"
+        if c.success_rate < 1:
+            text += f"\n{c.success_rate:.0%} ok"
+        v = grid[r, k]
+        dark = np.isfinite(v) and v > np.nanmean(grid)
+        ax.text(k, r, f"{c.cell}\n{text}", ha="center", va="center", fontsize=8,
+                color="white" if dark else "black")
+    ax.set_xticks(range(cols), [f"col {k}" for k in range(cols)])
+    ax.set_yticks(range(rows), ["top", "middle", "bottom"])
+    ax.set_title(title + " (user's view; left = user's left)")
+    fig.colorbar(im, ax=ax, label="F (sum of C_eff)")
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
