@@ -1,0 +1,471 @@
+"""One SQLite file for the studio: the per-trial evaluation cache, designs and jobs.
+
+Default file: ``sessions/studio.sqlite`` (``$STUDIO_SESSIONS/studio.sqlite`` when that
+variable is set). Every write is one short transaction in WAL mode, so a process
+killed mid-write leaves the file readable with no half row, and several processes
+(a job writing progress, the server reading it) can share the file. A file that is
+not SQLite, or a SQLite file without this schema's marker, is refused with a
+StoreError and never modified.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import re
+import sqlite3
+import threading
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Iterable, Sequence
+
+from .errors import StudioError
+from .geometry import Layout
+
+APP_ID = "fatigue-studio"
+SCHEMA_VERSION = 1
+DEFAULT_FILE = "studio.sqlite"
+CONNECT_TIMEOUT_S = 30.0            # how long a writer waits for another's lock
+JOB_STATUSES = ("queued", "running", "done", "cancelled", "failed", "interrupted")
+_SQLITE_HEADER = b"SQLite format 3\x00"
+_NAME_RE = re.compile(r"[A-Za-z0-9 _.\-]{1,64}")
+_CHUNK = 500                        # keys per SELECT (below SQLite's variable limit)
+
+_SCHEMA = """
+CREATE TABLE studio_meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
+CREATE TABLE trials (
+    digest TEXT PRIMARY KEY, scene_hash TEXT NOT NULL, user TEXT NOT NULL,
+    user_hash TEXT NOT NULL, task TEXT NOT NULL, layout TEXT NOT NULL, seed INTEGER NOT NULL,
+    effort_model TEXT NOT NULL, value TEXT NOT NULL, created REAL NOT NULL);
+CREATE TABLE designs (
+    name TEXT PRIMARY KEY, layout TEXT NOT NULL, task TEXT NOT NULL, notes TEXT NOT NULL,
+    created REAL NOT NULL, updated REAL NOT NULL);
+CREATE TABLE jobs (
+    id INTEGER PRIMARY KEY AUTOINCREMENT, kind TEXT NOT NULL, config TEXT NOT NULL,
+    status TEXT NOT NULL, progress REAL NOT NULL, best_effort REAL, best_layout TEXT,
+    result TEXT, error TEXT, created REAL NOT NULL, updated REAL NOT NULL);
+"""
+
+
+class StoreError(StudioError):
+    """The store cannot be used as asked (bad file, bad name, missing design or job)."""
+
+
+def default_path() -> Path:
+    """``$STUDIO_SESSIONS/studio.sqlite`` if the variable is set, else ``sessions/studio.sqlite``."""
+    return Path(os.environ.get("STUDIO_SESSIONS") or "sessions") / DEFAULT_FILE
+
+
+def sanitize_name(name: str) -> str:
+    """A design's name, stripped of surrounding spaces: 1-64 letters, digits, space, - _ .
+
+    No path separators and no leading dot. Anything else raises StoreError naming it.
+    """
+    if not isinstance(name, str):
+        raise StoreError(f"design name {name!r} is not text; expected 1-64 letters, digits, "
+                         "spaces, '-', '_' or '.'")
+    clean = name.strip()
+    if not _NAME_RE.fullmatch(clean) or clean.startswith("."):
+        shown = name if len(name) <= 80 else name[:77] + "..."
+        raise StoreError(f"design name {shown!r} is not allowed; expected 1-64 letters, digits, "
+                         "spaces, '-', '_' or '.', not starting with '.'")
+    return clean
+
+
+def _layout_cells(layout: Layout | Sequence[int] | str) -> tuple[int, ...]:
+    if isinstance(layout, Layout):
+        return layout.cells
+    if isinstance(layout, str):
+        return Layout.parse(layout).cells
+    return Layout.of(layout).cells
+
+
+def _layout_text(cells: Iterable[int]) -> str:
+    return ",".join(str(int(c)) for c in cells)
+
+
+def _parse_layout(text: str | None) -> tuple[int, ...] | None:
+    return None if text is None else tuple(int(c) for c in text.split(","))
+
+
+@dataclass(frozen=True)
+class TrialKey:
+    """What one evaluated trial means: the same key always gives the same numbers.
+
+    scene_hash: Scene.hash. user, user_hash: the controller's name and a hash of its
+    configuration (or policy file). task: the task's name (plus a hash when it is not
+    the standard task of that name). layout: cells in button order. seed: the trial
+    seed. effort_model: '3cc-r' or 'ce'.
+    """
+
+    scene_hash: str
+    user: str
+    user_hash: str
+    task: str
+    layout: tuple[int, ...]
+    seed: int
+    effort_model: str
+
+    def digest(self) -> str:
+        """A stable hex digest of every field (and the cache's schema version)."""
+        fields = [SCHEMA_VERSION, self.scene_hash, self.user, self.user_hash, self.task,
+                  [int(c) for c in self.layout], int(self.seed), self.effort_model]
+        return hashlib.sha256(json.dumps(fields).encode()).hexdigest()
+
+
+@dataclass(frozen=True)
+class Design:
+    """A designer's saved layout. created, updated: Unix seconds."""
+
+    name: str
+    layout: tuple[int, ...]
+    task: str
+    notes: str
+    created: float
+    updated: float
+
+    def to_json(self) -> dict:
+        return {"name": self.name, "layout": list(self.layout), "task": self.task,
+                "notes": self.notes, "created": self.created, "updated": self.updated}
+
+
+@dataclass(frozen=True)
+class Job:
+    """A background optimization or comparison. progress: fraction in [0, 1]."""
+
+    id: int
+    kind: str
+    config: dict
+    status: str
+    progress: float
+    best_effort: float | None
+    best_layout: tuple[int, ...] | None
+    result: dict | None
+    error: str | None
+    created: float
+    updated: float
+
+    def to_json(self) -> dict:
+        return {"id": self.id, "kind": self.kind, "config": self.config, "status": self.status,
+                "progress": self.progress, "best_effort": self.best_effort,
+                "best_layout": None if self.best_layout is None else list(self.best_layout),
+                "result": self.result, "error": self.error, "created": self.created,
+                "updated": self.updated}
+
+
+def _row_design(row: tuple) -> Design:
+    name, layout, task, notes, created, updated = row
+    return Design(name, _parse_layout(layout), task, notes, created, updated)
+
+
+def _row_job(row: tuple) -> Job:
+    (jid, kind, config, status, progress, best_effort, best_layout, result, error,
+     created, updated) = row
+    return Job(jid, kind, json.loads(config), status, progress, best_effort,
+               _parse_layout(best_layout), None if result is None else json.loads(result),
+               error, created, updated)
+
+
+_DESIGN_COLS = "name, layout, task, notes, created, updated"
+_JOB_COLS = ("id, kind, config, status, progress, best_effort, best_layout, result, error, "
+             "created, updated")
+
+
+class Store:
+    """The studio's SQLite file. One connection per instance (and per process); thread-safe."""
+
+    def __init__(self, path: str | os.PathLike | None = None):
+        self.path = Path(path) if path is not None else default_path()
+        self._lock = threading.RLock()
+        self._db: sqlite3.Connection | None = None
+        self._pid = -1
+        self._check_existing()
+        try:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise StoreError(f"cannot create the sessions folder {str(self.path.parent)!r}: "
+                             f"{exc.strerror}; expected a writable folder") from None
+        self._connect()
+
+    # -- opening -----------------------------------------------------------------------
+    def _refuse(self, why: str) -> StoreError:
+        return StoreError(f"{str(self.path)!r} {why}; move it away (or set STUDIO_SESSIONS "
+                          "to another folder) and the studio will start a new store there")
+
+    def _check_existing(self) -> None:
+        """Refuse, without writing anything, a file that is not one of our stores."""
+        p = self.path
+        if not p.exists():
+            return
+        if not p.is_file():
+            raise self._refuse("is not a file")
+        try:
+            with open(p, "rb") as f:
+                head = f.read(len(_SQLITE_HEADER))
+        except OSError as exc:
+            raise StoreError(f"cannot read {str(p)!r}: {exc.strerror}") from None
+        if not head:
+            return                      # an empty file is an empty database
+        if head != _SQLITE_HEADER:
+            raise self._refuse("is not an SQLite database")
+        try:
+            con = sqlite3.connect(f"{p.resolve().as_uri()}?mode=ro", uri=True,
+                                  timeout=CONNECT_TIMEOUT_S)
+            try:
+                self._verify(con)
+            finally:
+                con.close()
+        except sqlite3.DatabaseError as exc:
+            raise self._refuse(f"cannot be read as a database ({exc})") from None
+
+    def _verify(self, con: sqlite3.Connection) -> bool:
+        """True if ``con`` holds our schema, False if it is empty; else StoreError."""
+        tables = {r[0] for r in con.execute(
+            "SELECT name FROM sqlite_master WHERE type='table' AND name NOT LIKE 'sqlite_%'")}
+        if not tables:
+            return False
+        if "studio_meta" not in tables:
+            raise self._refuse("is an SQLite database of another program (no studio_meta table)")
+        meta = dict(con.execute("SELECT key, value FROM studio_meta"))
+        if meta.get("app") != APP_ID:
+            raise self._refuse(f"is not a {APP_ID} store (app marker {meta.get('app')!r})")
+        if meta.get("schema_version") != str(SCHEMA_VERSION):
+            raise self._refuse(f"has schema version {meta.get('schema_version')!r}; this "
+                               f"version of the studio reads version {SCHEMA_VERSION}")
+        return True
+
+    def _connect(self) -> None:
+        try:
+            con = sqlite3.connect(self.path, timeout=CONNECT_TIMEOUT_S, isolation_level=None,
+                                  check_same_thread=False)
+        except sqlite3.Error as exc:
+            raise StoreError(f"cannot open {str(self.path)!r}: {exc}") from None
+        try:
+            con.execute("BEGIN IMMEDIATE")
+            try:
+                if not self._verify(con):
+                    for stmt in filter(str.strip, _SCHEMA.split(";")):
+                        con.execute(stmt)
+                    con.executemany("INSERT INTO studio_meta VALUES (?, ?)",
+                                    [("app", APP_ID), ("schema_version", str(SCHEMA_VERSION))])
+                con.execute("COMMIT")
+            except BaseException:
+                if con.in_transaction:
+                    con.execute("ROLLBACK")
+                raise
+            con.execute("PRAGMA journal_mode=WAL")
+            con.execute("PRAGMA synchronous=NORMAL")   # atomic in WAL; durable past a crash
+        except sqlite3.DatabaseError as exc:
+            con.close()
+            raise self._refuse(f"cannot be used as a store ({exc})") from None
+        except BaseException:
+            con.close()
+            raise
+        self._db, self._pid = con, os.getpid()
+
+    def _con(self) -> sqlite3.Connection:
+        """The connection, reopened in a forked child (SQLite connections must not cross forks)."""
+        if self._db is None:
+            raise StoreError(f"store {str(self.path)!r} is closed")
+        if self._pid != os.getpid():
+            self._connect()
+        return self._db
+
+    def close(self) -> None:
+        with self._lock:
+            if self._db is not None and self._pid == os.getpid():
+                self._db.close()
+            self._db = None
+
+    def __enter__(self) -> "Store":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def _write(self, sql_batches: Iterable[tuple[str, Sequence]]) -> int:
+        """Run statements in one IMMEDIATE transaction: all or nothing. Returns rows changed."""
+        with self._lock:
+            con = self._con()
+            changed = 0
+            con.execute("BEGIN IMMEDIATE")
+            try:
+                for sql, params in sql_batches:
+                    changed += con.execute(sql, params).rowcount
+                con.execute("COMMIT")
+            except BaseException:
+                if con.in_transaction:
+                    con.execute("ROLLBACK")
+                raise
+            return changed
+
+    def _read(self, sql: str, params: Sequence = ()) -> list[tuple]:
+        with self._lock:
+            return self._con().execute(sql, params).fetchall()
+
+    # -- evaluation cache --------------------------------------------------------------
+    def get_trials(self, keys: list[TrialKey]) -> dict[TrialKey, dict]:
+        """The stored value of each key that is present (missing keys are left out)."""
+        by_digest = {k.digest(): k for k in keys}
+        digests = list(by_digest)
+        out: dict[TrialKey, dict] = {}
+        for i in range(0, len(digests), _CHUNK):
+            part = digests[i:i + _CHUNK]
+            rows = self._read(f"SELECT digest, value FROM trials WHERE digest IN "
+                              f"({','.join('?' * len(part))})", part)
+            for digest, value in rows:
+                out[by_digest[digest]] = json.loads(value)
+        return out
+
+    def put_trials(self, items: dict[TrialKey, dict]) -> None:
+        """Store (or replace) trial values in one transaction: all rows or none."""
+        now = time.time()
+        rows = [(k.digest(), k.scene_hash, k.user, k.user_hash, k.task, _layout_text(k.layout),
+                 int(k.seed), k.effort_model, json.dumps(v, allow_nan=False), now)
+                for k, v in items.items()]
+        if not rows:
+            return
+        with self._lock:
+            con = self._con()
+            con.execute("BEGIN IMMEDIATE")
+            try:
+                con.executemany("INSERT OR REPLACE INTO trials VALUES (?,?,?,?,?,?,?,?,?,?)", rows)
+                con.execute("COMMIT")
+            except BaseException:
+                if con.in_transaction:
+                    con.execute("ROLLBACK")
+                raise
+
+    def count_trials(self) -> int:
+        return self._read("SELECT COUNT(*) FROM trials")[0][0]
+
+    # -- designs -----------------------------------------------------------------------
+    def save_design(self, name: str, layout: Layout | Sequence[int] | str, task: str = "three",
+                    notes: str = "") -> Design:
+        """Insert a design, or update the layout, task and notes of the one with that name."""
+        from .task import get_task
+
+        name = sanitize_name(name)
+        cells = _layout_cells(layout)
+        get_task(task).check(Layout(cells))
+        if not isinstance(notes, str):
+            raise StoreError(f"notes {notes!r} are not text; expected a string")
+        now = time.time()
+        self._write([(
+            "INSERT INTO designs VALUES (?,?,?,?,?,?) ON CONFLICT(name) DO UPDATE SET "
+            "layout=excluded.layout, task=excluded.task, notes=excluded.notes, "
+            "updated=excluded.updated", (name, _layout_text(cells), task, notes, now, now))])
+        return self.get_design(name)
+
+    def get_design(self, name: str) -> Design:
+        name = sanitize_name(name)
+        rows = self._read(f"SELECT {_DESIGN_COLS} FROM designs WHERE name=?", (name,))
+        if not rows:
+            raise StoreError(f"no design named {name!r}; expected one of the saved designs")
+        return _row_design(rows[0])
+
+    def list_designs(self) -> list[Design]:
+        """All designs, most recently updated first."""
+        return [_row_design(r) for r in self._read(
+            f"SELECT {_DESIGN_COLS} FROM designs ORDER BY updated DESC, name")]
+
+    def rename_design(self, old: str, new: str) -> Design:
+        old, new = sanitize_name(old), sanitize_name(new)
+        if old == new:
+            return self.get_design(old)
+        with self._lock:
+            con = self._con()
+            con.execute("BEGIN IMMEDIATE")
+            try:
+                if not con.execute("SELECT 1 FROM designs WHERE name=?", (old,)).fetchone():
+                    raise StoreError(f"no design named {old!r} to rename")
+                if con.execute("SELECT 1 FROM designs WHERE name=?", (new,)).fetchone():
+                    raise StoreError(f"a design named {new!r} already exists; expected a new name")
+                con.execute("UPDATE designs SET name=?, updated=? WHERE name=?",
+                            (new, time.time(), old))
+                con.execute("COMMIT")
+            except BaseException:
+                if con.in_transaction:
+                    con.execute("ROLLBACK")
+                raise
+        return self.get_design(new)
+
+    def delete_design(self, name: str) -> None:
+        name = sanitize_name(name)
+        if not self._write([("DELETE FROM designs WHERE name=?", (name,))]):
+            raise StoreError(f"no design named {name!r} to delete")
+
+    # -- jobs --------------------------------------------------------------------------
+    def create_job(self, kind: str, config: dict) -> int:
+        """A new 'queued' job; returns its id."""
+        if not isinstance(kind, str) or not kind:
+            raise StoreError(f"job kind {kind!r} is not a non-empty string")
+        now = time.time()
+        with self._lock:
+            con = self._con()
+            con.execute("BEGIN IMMEDIATE")
+            try:
+                cur = con.execute(
+                    "INSERT INTO jobs (kind, config, status, progress, created, updated) "
+                    "VALUES (?,?,?,?,?,?)", (kind, _dumps("config", config), "queued", 0.0, now, now))
+                con.execute("COMMIT")
+            except BaseException:
+                if con.in_transaction:
+                    con.execute("ROLLBACK")
+                raise
+            return int(cur.lastrowid)
+
+    def update_job(self, job_id: int, *, status: str | None = None, progress: float | None = None,
+                   best_effort: float | None = None,
+                   best_layout: Layout | Sequence[int] | None = None,
+                   result: dict | None = None, error: str | None = None) -> None:
+        """Set the given fields of a job (None leaves a field as it is)."""
+        sets: dict[str, object] = {}
+        if status is not None:
+            if status not in JOB_STATUSES:
+                raise StoreError(f"job status {status!r} is unknown; expected one of "
+                                 f"{', '.join(JOB_STATUSES)}")
+            sets["status"] = status
+        if progress is not None:
+            p = float(progress)
+            if not 0.0 <= p <= 1.0:
+                raise StoreError(f"job progress {progress!r} is outside [0, 1]")
+            sets["progress"] = p
+        if best_effort is not None:
+            sets["best_effort"] = float(best_effort)
+        if best_layout is not None:
+            sets["best_layout"] = _layout_text(_layout_cells(best_layout))
+        if result is not None:
+            sets["result"] = _dumps("result", result)
+        if error is not None:
+            sets["error"] = str(error)
+        sets["updated"] = time.time()
+        cols = ", ".join(f"{k}=?" for k in sets)
+        if not self._write([(f"UPDATE jobs SET {cols} WHERE id=?", (*sets.values(), int(job_id)))]):
+            raise StoreError(f"no job with id {job_id!r}")
+
+    def get_job(self, job_id: int) -> Job:
+        rows = self._read(f"SELECT {_JOB_COLS} FROM jobs WHERE id=?", (int(job_id),))
+        if not rows:
+            raise StoreError(f"no job with id {job_id!r}")
+        return _row_job(rows[0])
+
+    def list_jobs(self) -> list[Job]:
+        """All jobs, newest first."""
+        return [_row_job(r) for r in self._read(f"SELECT {_JOB_COLS} FROM jobs ORDER BY id DESC")]
+
+    def mark_interrupted(self) -> int:
+        """On server start: jobs left 'queued' or 'running' become 'interrupted'. Returns how many."""
+        return self._write([("UPDATE jobs SET status='interrupted', updated=? "
+                             "WHERE status IN ('queued', 'running')", (time.time(),))])
+
+
+def _dumps(what: str, value: object) -> str:
+    if not isinstance(value, dict):
+        raise StoreError(f"job {what} {value!r} is not a dict")
+    try:
+        return json.dumps(value, allow_nan=False)
+    except (TypeError, ValueError) as exc:
+        raise StoreError(f"job {what} cannot be stored as JSON: {exc}") from None
