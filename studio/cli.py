@@ -71,6 +71,7 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--task", default="three")
     c.add_argument("--trials", type=_positive_int, default=30)
     c.add_argument("--seed", type=_int, default=0)
+    c.add_argument("--effort", default="3cc-r", help="3cc-r | ce (Consumed Endurance)")
     c.add_argument("--png", default=None, help="write a box plot here")
     c.add_argument("--json", action="store_true")
 
@@ -152,7 +153,14 @@ def cmd_costmap(args) -> None:
                  "cells": [asdict(c) for c in cells], "wall_s": wall}, text)
 
 
+METHODS = ("static", "random", "exhaustive", "bo", "rl")
+
+
 def cmd_optimize(args) -> None:
+    if args.method not in METHODS:
+        raise StudioError(f"unknown method {args.method!r}; expected one of {', '.join(METHODS)}")
+    if args.buttons not in (3, 5):
+        raise StudioError(f"--buttons {args.buttons} is not supported; expected 3 or 5")
     from .optimize import cli_optimize
     payload, text = cli_optimize(args)
     _emit(args, payload, text)

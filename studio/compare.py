@@ -1,0 +1,215 @@
+"""Compare layouts: N paired trials each, Friedman over all, Wilcoxon per pair (Holm).
+
+Every layout is evaluated with the same trial seeds (seed, seed + 1, ...), so trial i
+of one layout is paired with trial i of every other (the same motor-noise draws).
+Trials come from the store when it holds them, so repeating a comparison is free.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable, Sequence
+
+from .cached_eval import evaluate_cached
+from .errors import StudioError
+from .evaluation import Evaluation, check_trials, get_user
+from .geometry import Layout, LayoutError
+from .stats import FriedmanResult, PairTest, friedman, wilcoxon_pairs
+from .store import Store
+from .task import get_task
+
+ALPHA = 0.05
+
+
+class CompareError(StudioError):
+    """A comparison that cannot be run as asked (too few layouts, bad output path)."""
+
+
+@dataclass(frozen=True)
+class Comparison:
+    """Per-layout evaluations (same seeds) and the paired tests between them."""
+
+    user: str
+    task: str
+    trials: int
+    seed: int
+    effort_model: str
+    evaluations: tuple[Evaluation, ...]
+    friedman: FriedmanResult
+    pairs: tuple[PairTest, ...]
+    wall_s: float
+    alpha: float = ALPHA
+
+    @property
+    def layouts(self) -> tuple[tuple[int, ...], ...]:
+        return tuple(e.layout for e in self.evaluations)
+
+    def to_json(self) -> dict:
+        lay = [list(e.layout) for e in self.evaluations]
+        return {
+            "user": self.user, "task": self.task, "trials": self.trials, "seed": self.seed,
+            "effort_model": self.effort_model, "alpha": self.alpha,
+            "layouts": [{"layout": list(e.layout),
+                         "effort": {"mean": e.mean, "std": e.std, "per_trial": list(e.per_trial)},
+                         "success_rate": e.success_rate,
+                         "completion_time_s": e.completion_time_s} for e in self.evaluations],
+            "friedman": {"chi2": self.friedman.chi2, "p": self.friedman.p,
+                         "df": self.friedman.df, "note": self.friedman.note},
+            "wilcoxon": [{"a": lay[t.a], "b": lay[t.b], "statistic": t.statistic, "p": t.p,
+                          "p_holm": t.p_holm, "mean_diff": t.mean_diff,
+                          "significant": t.p_holm is not None and t.p_holm < self.alpha,
+                          "note": t.note} for t in self.pairs],
+            "wall_s": self.wall_s,
+        }
+
+    def table(self) -> str:
+        """A plain-text table in the manner of the method's Table 3.1 (simulated part)."""
+        names = [",".join(map(str, e.layout)) for e in self.evaluations]
+        w = max(8, *(len(n) for n in names))
+        last = self.seed + self.trials - 1
+        lines = [f"Effort F (sum of C_eff, {self.effort_model}) over {self.trials} paired trials "
+                 f"(seeds {self.seed}-{last}), {self.user} user, {self.task}-button task",
+                 "",
+                 f"{'Layout':<{w}}  {'Mean':>8}  {'SD':>8}  {'Success':>7}",
+                 f"{'-' * w}  {'-' * 8}  {'-' * 8}  {'-' * 7}"]
+        for n, e in zip(names, self.evaluations):
+            lines.append(f"{n:<{w}}  {e.mean:8.3f}  {e.std:8.3f}  {e.success_rate:7.0%}")
+        lines.append("")
+        f = self.friedman
+        if f.chi2 is None:
+            lines.append(f"Friedman: not defined ({f.note})")
+        else:
+            lines.append(f"Friedman chi2({f.df}) = {f.chi2:.3f}, p = {_p(f.p)}"
+                         + (f"  ({f.note})" if f.note else ""))
+        lines += ["",
+                  f"Wilcoxon signed-rank post-hoc (two-sided), Holm-corrected over "
+                  f"{len(self.pairs)} pair{'s' if len(self.pairs) != 1 else ''}",
+                  f"{'A':<{w}}  {'B':<{w}}  {'mean A-B':>9}  {'W':>8}  {'p':>8}  {'p Holm':>8}  "
+                  f"sig. ({self.alpha:g})",
+                  f"{'-' * w}  {'-' * w}  {'-' * 9}  {'-' * 8}  {'-' * 8}  {'-' * 8}  {'-' * 10}"]
+        for t in self.pairs:
+            sig = "yes" if t.p_holm is not None and t.p_holm < self.alpha else "no"
+            stat = f"{t.statistic:8.1f}" if t.statistic is not None else f"{'-':>8}"
+            lines.append(f"{names[t.a]:<{w}}  {names[t.b]:<{w}}  {t.mean_diff:9.3f}  {stat}  "
+                         f"{_p(t.p):>8}  {_p(t.p_holm):>8}  {sig}"
+                         + (f"  ({t.note})" if t.note else ""))
+        floor = 2.0 / 2 ** self.trials     # smallest exact two-sided p without ties
+        if floor >= self.alpha:
+            lines.append(f"(with {self.trials} trials the smallest possible Wilcoxon p is "
+                         f"{floor:.4f}; run more trials for a pair to reach {self.alpha:g})")
+        return "\n".join(lines)
+
+
+def _p(p: float | None) -> str:
+    if p is None:
+        return "-"
+    return "<0.0001" if p < 1e-4 else f"{p:.4f}"
+
+
+def check_layouts(layouts: Sequence[Layout | Sequence[int]], task: str = "three") -> list[Layout]:
+    """Two or more distinct layouts, each valid for ``task``; LayoutError/CompareError otherwise."""
+    t = get_task(task)
+    out = [lay if isinstance(lay, Layout) else Layout.of(lay) for lay in layouts]
+    if len(out) < 2:
+        raise CompareError(f"{len(out)} layout given; expected 2 or more to compare")
+    seen: set[tuple[int, ...]] = set()
+    for lay in out:
+        t.check(lay)
+        if lay.cells in seen:
+            raise LayoutError(f"layout {lay} is given twice; expected distinct layouts")
+        seen.add(lay.cells)
+    return out
+
+
+def compare_layouts(layouts: Sequence[Layout], user: str = "planner", task: str = "three",
+                    trials: int = 30, seed: int = 0, store: Store | None = None,
+                    progress: Callable[[int, int], None] | None = None,
+                    effort_model: str = "3cc-r") -> Comparison:
+    """Evaluate each layout on the same ``trials`` seeds and test the differences.
+
+    progress(done, total) counts trials over all layouts (cached trials count at once).
+    """
+    t = get_task(task)
+    trials = check_trials(trials)
+    layouts = check_layouts(layouts, t.name)
+    get_user(user)   # fail on a bad user before any work
+    t0 = time.perf_counter()
+    total = len(layouts) * trials
+    evals = []
+    for j, lay in enumerate(layouts):
+        cb = (lambda done, _n, base=j * trials: progress(base + done, total)) if progress else None
+        evals.append(evaluate_cached(lay, t, user=user, trials=trials, seed=seed,
+                                     effort_model=effort_model, store=store, progress=cb))
+    samples = [e.per_trial for e in evals]
+    return Comparison(user=evals[0].user, task=t.name, trials=trials, seed=seed,
+                      effort_model=effort_model, evaluations=tuple(evals),
+                      friedman=friedman(samples), pairs=tuple(wilcoxon_pairs(samples)),
+                      wall_s=time.perf_counter() - t0)
+
+
+def box_plot_png(comparison: Comparison, path: str | Path) -> None:
+    """A box plot of per-trial effort per layout, the trials drawn as points on top."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    names = [",".join(map(str, e.layout)) for e in comparison.evaluations]
+    data = [np.asarray(e.per_trial) for e in comparison.evaluations]
+    fig, ax = plt.subplots(figsize=(1.6 + 1.4 * len(data), 4.2), dpi=120)
+    ax.boxplot(data, showmeans=True)
+    ax.set_xticks(range(1, len(names) + 1), names)
+    rng = np.random.default_rng(0)
+    for i, d in enumerate(data, start=1):
+        ax.scatter(i + rng.uniform(-0.12, 0.12, len(d)), d, s=10, alpha=0.5, color="tab:blue")
+    f = comparison.friedman
+    sub = (f"Friedman chi2({f.df}) = {f.chi2:.2f}, p = {_p(f.p)}" if f.chi2 is not None
+           else "Friedman: not defined for 2 layouts")
+    ax.set_title(f"Effort per trial ({comparison.trials} trials, {comparison.user} user)\n{sub}",
+                 fontsize=9)
+    ax.set_xlabel("layout (cells in button order)")
+    ax.set_ylabel(f"F (sum of C_eff, {comparison.effort_model})")
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def _check_png_path(path: str) -> Path:
+    p = Path(path)
+    if p.suffix.lower() != ".png":
+        raise CompareError(f"--png {path!r} does not end in .png; expected a PNG file name")
+    parent = p.parent if str(p.parent) else Path(".")
+    if not parent.is_dir():
+        raise CompareError(f"--png {path!r}: folder {str(parent)!r} does not exist; "
+                           "expected an existing folder")
+    return p
+
+
+def cli_compare(args) -> tuple[dict, str]:
+    """`python -m studio compare`: returns (JSON payload, text table)."""
+    from .progress import Progress
+
+    task = get_task(args.task)
+    layouts = check_layouts([Layout.parse(text, task.n_buttons) for text in args.layout],
+                            task.name)
+    check_trials(args.trials)
+    get_user(args.user)
+    png = _check_png_path(args.png) if args.png else None
+    store = Store()   # sessions/studio.sqlite, or $STUDIO_SESSIONS/studio.sqlite
+    try:
+        with Progress("compare", total=len(layouts) * args.trials, unit="trial") as bar:
+            result = compare_layouts(layouts, user=args.user, task=task.name, trials=args.trials,
+                                     seed=args.seed, store=store, progress=bar.update_to,
+                                     effort_model=getattr(args, "effort", "3cc-r"))
+    finally:
+        store.close()
+    text = result.table()
+    if png is not None:
+        box_plot_png(result, png)
+        text += f"\n\nbox plot written to {png}"
+    payload = result.to_json()
+    if png is not None:
+        payload["png"] = str(png)
+    return payload, text + f"\nwall {result.wall_s:.2f} s"
