@@ -62,9 +62,11 @@ def step(state: FatigueState, TL: np.ndarray, dt: float,
     C = np.clip(C, c_lo, np.maximum(c_lo, c_hi))
     dMA = (C - p.F * MA) * dt
     dMF = (p.F * MA - rR * MF) * dt
-    MA_new = MA + dMA
     MF_new = np.clip(MF + dMF, 0.0, 1.0)
-    MR_new = 1.0 - MA_new - MF_new   # equals MR + (-C + rR*MF) dt, kept exact
+    # MR + (-C + rR*MF) dt, written as the remainder so the sum stays exactly 1
+    # (clipping only removes floating-point round-off at the bounds).
+    MR_new = np.clip(1.0 - (MA + dMA) - MF_new, 0.0, 1.0)
+    MA_new = 1.0 - MR_new - MF_new
     new = FatigueState(MA_new, MR_new, MF_new)
     return new, np.linalg.norm(MA_new - TL, axis=-1)
 

@@ -98,11 +98,12 @@ def box_qp(H: np.ndarray, g: np.ndarray, x0: np.ndarray, lo: float = 0.0, hi: fl
     x = np.clip(np.asarray(x0, dtype=float), lo, hi)
     fixed = (x <= lo) | (x >= hi)
     for _ in range(iters):
-        free = ~fixed
+        f_idx = np.flatnonzero(~fixed)
         xf = x.copy()
-        if free.any():
-            rhs = g[free] - H[np.ix_(free, fixed)] @ x[fixed]
-            xf[free] = np.linalg.solve(H[np.ix_(free, free)], rhs)
+        if len(f_idx):
+            x_fixed = np.where(fixed, x, 0.0)
+            rhs = g[f_idx] - H[f_idx] @ x_fixed
+            xf[f_idx] = np.linalg.solve(H[f_idx[:, None], f_idx], rhs)
         step = xf - x
         with np.errstate(divide="ignore", invalid="ignore"):
             ratio = np.where(step > 1e-15, (hi - x) / step,

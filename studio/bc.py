@@ -1,0 +1,178 @@
+"""Behaviour cloning of the motion policy from the planner user (a warm start for PPO).
+
+The planner (IK + minimum-jerk path + inverse dynamics + static optimization) is a
+feedback controller: given the arm's state it returns excitations that bring the
+tip onto the active button. ``PlannerExpert`` runs it in the shadow of the
+environment, so it labels every state the env visits, whoever drives the arm.
+
+``dagger`` aggregates data over rounds (Ross et al. 2011): round 0 is driven by
+the planner itself (with exploration noise); in later rounds the cloned policy
+drives with probability 1 - beta per step while the planner keeps labelling, so
+the data covers the states that the policy's own mistakes lead to. After each
+round the policy mean is refit by least squares (MSE on the tanh-squashed mean).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from .motion_env import MotionEnv
+from .motion_task import excitation_to_action
+from .planner import PlannerConfig, PlannerUser
+
+
+class PlannerExpert:
+    """The planner user (without motor noise) labelling the states of a ``MotionEnv``."""
+
+    def __init__(self, env: MotionEnv, config: PlannerConfig = PlannerConfig(noise=0.0)):
+        self.env = env
+        self.planner = PlannerUser(env.scene, config)
+        self._scratch = env.scene.make_data()
+        self._rng = np.random.default_rng(0)   # unused: the labelling planner has no noise
+        self.state = None
+
+    def reset(self) -> None:
+        """Call after ``env.reset``: a fresh planner state aimed at the env's first target."""
+        s = self.env.scene
+        state, _ = self.planner.initial(s, self._scratch)
+        self.state = self.planner.start(s, self.env.data, state, self.env.target)
+
+    def retarget(self) -> None:
+        """Call after a step that pressed: aim at the env's new target from here."""
+        self.state = self.planner.start(self.env.scene, self.env.data, self.state,
+                                        self.env.target)
+
+    def label(self) -> np.ndarray:
+        """The planner's action (in [-1, 1]) for the env's current state; advances its clock."""
+        u, self.state = self.planner.act(self.env.scene, self.env.data, self.state, self._rng)
+        return excitation_to_action(u)
+
+
+@dataclass
+class Batch:
+    obs: np.ndarray       # (n, 52) float32
+    action: np.ndarray    # (n, 32) float32, the planner's label
+    presses: int
+    targets: int
+    quick: int            # targets pressed within 4 s
+    driver_policy: float  # fraction of steps the learner drove
+
+
+def collect(env: MotionEnv, steps: int, seed: int, beta: float = 1.0,
+            policy: Callable[[np.ndarray], np.ndarray] | None = None,
+            noise: float = 0.1, progress: Callable[[int], None] | None = None) -> Batch:
+    """Roll out ``steps`` control steps, labelling each visited state with the planner.
+
+    With probability ``beta`` per step (and always when ``policy`` is None) the
+    planner's action drives, else ``policy(obs)``; ``noise`` is the std of Gaussian
+    exploration noise added to the driving action (in action units).
+    """
+    rng = np.random.default_rng([seed, 17])
+    expert = PlannerExpert(env)
+    X = np.empty((steps, env.observation_space.shape[0]), np.float32)
+    Y = np.empty((steps, env.action_space.shape[0]), np.float32)
+    obs, _ = env.reset(seed=int(rng.integers(2**31)))
+    expert.reset()
+    presses = targets = quick = driven = 0
+    for k in range(steps):
+        a_exp = expert.label()
+        X[k], Y[k] = obs, a_exp
+        if policy is None or rng.random() < beta:
+            a = a_exp
+        else:
+            a = policy(obs)
+            driven += 1
+        if noise > 0:
+            a = a + noise * rng.standard_normal(a.shape)
+        obs, _, _, truncated, info = env.step(np.clip(a, -1, 1).astype(np.float32))
+        if info["pressed"]:
+            presses += 1
+            targets += 1
+            quick += info["target_age_s"] <= 4.0 + 1e-9
+            expert.retarget()
+        if truncated:
+            targets += 1
+            obs, _ = env.reset(seed=int(rng.integers(2**31)))
+            expert.reset()
+        if progress and (k + 1) % 500 == 0:
+            progress(k + 1)
+    return Batch(X, Y, presses, max(targets, 1), quick, driven / max(steps, 1))
+
+
+def fit_actor(policy, X: np.ndarray, Y: np.ndarray, epochs: int, seed: int,
+              lr: float = 1e-3, batch_size: int = 512,
+              log: Callable[[str], None] | None = None) -> float:
+    """Fit an SB3 ActorCriticPolicy's action mean to Y by MSE; returns the final loss.
+
+    Only the actor (policy_net + action_net) is trained; the critic and log_std stay.
+    """
+    import torch
+
+    g = torch.Generator().manual_seed(seed)
+    params = (list(policy.mlp_extractor.policy_net.parameters())
+              + list(policy.action_net.parameters()))
+    opt = torch.optim.Adam(params, lr=lr)
+    Xt, Yt = torch.as_tensor(X), torch.as_tensor(Y)
+    n = len(Xt)
+    loss_avg = float("nan")
+    sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, T_max=max(1, epochs * (n // batch_size + 1)))
+    policy.train()
+    for ep in range(epochs):
+        perm = torch.randperm(n, generator=g)
+        total = 0.0
+        for i in range(0, n, batch_size):
+            idx = perm[i:i + batch_size]
+            latent = policy.mlp_extractor.forward_actor(policy.extract_features(
+                Xt[idx], policy.pi_features_extractor))
+            loss = torch.mean((policy.action_net(latent) - Yt[idx]) ** 2)
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+            sched.step()
+            total += float(loss) * len(idx)
+        loss_avg = total / n
+        if log:
+            log(f"bc epoch {ep + 1}/{epochs}: mse {loss_avg:.4f}")
+    policy.eval()
+    return loss_avg
+
+
+def actor_numpy(policy):
+    """A fast numpy copy of the actor (for driving rollouts during collection)."""
+    from .rl_user import NumpyPolicy
+    return NumpyPolicy.from_state_dict(policy.state_dict())
+
+
+def dagger(policy, make_env: Callable[[], MotionEnv], rounds: int, steps_per_round: int,
+           seed: int, epochs: int = 15, betas: tuple[float, ...] | None = None,
+           noise: float = 0.1, log: Callable[[str], None] | None = None,
+           progress: Callable[[int], None] | None = None) -> dict:
+    """Behaviour cloning with data aggregation; returns statistics per round."""
+    betas = betas or tuple([1.0] + [max(0.0, 0.5 ** r) for r in range(1, rounds)])
+    X_all, Y_all, stats = [], [], []
+    env = make_env()
+    done = 0
+    t0 = time.perf_counter()
+    for r in range(rounds):
+        driver = None if r == 0 else actor_numpy(policy).mean
+        b = collect(env, steps_per_round, seed=seed * 1000 + r, beta=betas[r], policy=driver,
+                    noise=noise, progress=(lambda k: progress(done + k)) if progress else None)
+        done += steps_per_round
+        X_all.append(b.obs)
+        Y_all.append(b.action)
+        X, Y = np.concatenate(X_all), np.concatenate(Y_all)
+        loss = fit_actor(policy, X, Y, epochs=epochs, seed=seed + r)
+        row = {"round": r, "beta": betas[r], "steps": done, "data": len(X),
+               "quick_press_rate": b.quick / b.targets, "presses": b.presses,
+               "learner_fraction": b.driver_policy, "mse": loss,
+               "wall_s": time.perf_counter() - t0}
+        stats.append(row)
+        if log:
+            log(f"dagger round {r}: beta {betas[r]:.2f}, {done} steps, press<=4s "
+                f"{row['quick_press_rate']:.2f} (driver mix {b.driver_policy:.2f}), mse {loss:.4f}, "
+                f"{row['wall_s']:.0f} s")
+    return {"rounds": stats, "steps": done, "wall_s": time.perf_counter() - t0}

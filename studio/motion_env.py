@@ -1,0 +1,163 @@
+"""A Gymnasium environment for the RL motion agent (a thin adapter over ``MotionTask``)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+from gymnasium import spaces
+
+from .geometry import CANVAS, Layout
+from .motion_task import (N_MUSCLES, OBS_LIMIT, OBS_SIZE, REWARD_TERMS, MotionTask,
+                          RewardConfig, action_to_excitation)
+from .scene import MAX_BUTTONS, Scene, get_scene
+from .task import CONTROL_DT, PRESS_RADIUS
+
+ENV_ID = "FatigueStudio/ButtonPress-v0"
+TRAIN_EPISODE_S = 60.0
+
+
+class MotionEnv(gym.Env):
+    """The myo-sim arm presses buttons that appear at random cells of the canvas.
+
+    One step is one control step of 50 ms (25 physics steps of 2 ms). Episodes start
+    at the rest posture with the activations of its static solution and fresh muscles;
+    the 3CC-r fatigue state is carried through the whole episode. After each press a
+    new button appears at a random other cell, from wherever the arm is. An episode
+    is truncated after ``episode_s`` seconds (60 s as in the method); it never
+    terminates early.
+
+    ================  ====  ===========================================================
+    observation       size  meaning
+    ================  ====  ===========================================================
+    joint_angle          7  free joints (elv_angle ... flexion), range mapped to [-1, 1]
+    joint_velocity       7  free-joint velocities in rad/s divided by 5
+    activation          32  muscle activations in [0, 1] (DELT1 ... PQ)
+    tip                  3  controller tip minus canvas centre, world axes, metres / 0.2
+    target_rel_tip       3  active target minus controller tip, world axes, metres / 0.2
+    ================  ====  ===========================================================
+
+    All 52 entries are float32, clipped to [-10, 10].
+
+    ================  ====  ===========================================================
+    action            size  meaning
+    ================  ====  ===========================================================
+    excitation          32  in [-1, 1], clipped, sent to the muscles as (a + 1) / 2
+    ================  ====  ===========================================================
+
+    ================  ===========================================================
+    reward term       per control step
+    ================  ===========================================================
+    press             +5 when the tip is within ``press_radius`` (0.02 m) of the
+                      active button's centre (checked after the step)
+    distance          exp(-d) - 1, d = tip-to-target distance in metres
+    effort            -0.01 * C_eff, C_eff = ||MA - TL|| of 3CC-r this step
+    sequence          +15 when the last button of a sequence is pressed
+                      (sequence variant only; 0 otherwise)
+    ================  ===========================================================
+
+    ``info`` carries each term under ``reward_terms`` (they sum to the reward) and
+    ``pressed``, ``presses``, ``cell``, ``distance``, ``c_eff``, ``target_age_s``
+    (seconds the pressed or active target had been shown).
+
+    Sequence variant (``sequence=True``): ``sequence_length`` buttons at distinct
+    random cells are all visible, a small target sphere (``scene.show_target``) marks
+    the active one, the observation's target is that sphere, and completing the
+    sequence earns +15 and starts a new one.
+    """
+
+    metadata = {"render_modes": []}
+
+    def __init__(self, scene: Scene | None = None, episode_s: float = TRAIN_EPISODE_S,
+                 sequence: bool = False, sequence_length: int = 3,
+                 reward: RewardConfig = RewardConfig(), press_radius: float = PRESS_RADIUS,
+                 cell_weights: np.ndarray | None = None):
+        super().__init__()
+        if not 1 <= sequence_length <= MAX_BUTTONS:
+            raise ValueError(f"sequence_length {sequence_length} not in 1..{MAX_BUTTONS}")
+        self.scene = scene or get_scene()
+        self.task = MotionTask(self.scene, reward, press_radius)
+        self.episode_steps = int(round(episode_s / CONTROL_DT))
+        self.sequence = bool(sequence)
+        self.sequence_length = int(sequence_length) if sequence else 1
+        self.cell_weights = None if cell_weights is None else np.asarray(cell_weights, float)
+        self.observation_space = spaces.Box(-OBS_LIMIT, OBS_LIMIT, (OBS_SIZE,), np.float32)
+        self.action_space = spaces.Box(-1.0, 1.0, (N_MUSCLES,), np.float32)
+        self.data = self.scene.make_data()
+        self._cells_world = self.scene.cells_world()
+        self.cells: tuple[int, ...] = ()
+        self.active = 0
+        self.target = np.zeros(3)
+        self.fatigue = None
+        self.t = 0
+        self.target_t = 0
+        self.presses = 0
+
+    # -- targets -----------------------------------------------------------------------
+    def _draw_cells(self, avoid: int | None) -> tuple[int, ...]:
+        n = CANVAS.n_cells
+        p = np.ones(n) if self.cell_weights is None else self.cell_weights.copy()
+        out: list[int] = []
+        for _ in range(self.sequence_length):
+            q = p.copy()
+            q[out] = 0.0                      # distinct cells within a sequence
+            if avoid is not None and not out:
+                q[avoid] = 0.0                # never the cell just pressed
+            out.append(int(self.np_random.choice(n, p=q / q.sum())))
+        return tuple(out)
+
+    def _show(self) -> None:
+        s, d = self.scene, self.data
+        self.target = self._cells_world[self.cells[self.active]].copy()
+        layout = Layout(self.cells)
+        if self.sequence:
+            s.show_buttons(d, layout)
+            s.show_target(d, self.target)
+        else:
+            s.show_buttons(d, layout, only=0)
+            s.show_target(d, None)
+        self.target_t = 0
+
+    # -- Gymnasium API -----------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        super().reset(seed=seed)
+        self.fatigue = self.task.reset(self.data)
+        self.cells, self.active = self._draw_cells(None), 0
+        self._show()
+        self.t, self.presses = 0, 0
+        mujoco.mj_step1(self.scene.model, self.data)
+        return self.task.observe(self.data, self.target), {"cell": self.cells[0]}
+
+    def step(self, action):
+        u = action_to_excitation(action)
+        self.fatigue, c_eff, tip = self.task.physics_step(self.data, u, self.fatigue)
+        self.t += 1
+        self.target_t += 1
+        target, cell, age = self.target, self.cells[self.active], self.target_t * CONTROL_DT
+        pressed = self.task.is_press(tip, target)
+        done_seq = False
+        if pressed:
+            self.presses += 1
+            self.active += 1
+            if self.active == len(self.cells):
+                done_seq = self.sequence
+                self.cells, self.active = self._draw_cells(self.cells[-1]), 0
+            self._show()
+        terms = self.task.reward_terms(tip, target, c_eff, pressed, done_seq)
+        reward = float(sum(terms[k] for k in REWARD_TERMS))
+        mujoco.mj_step1(self.scene.model, self.data)
+        obs = self.task.observe(self.data, self.target)
+        truncated = self.t >= self.episode_steps
+        info = {"reward_terms": terms, "pressed": pressed, "presses": self.presses, "cell": cell,
+                "distance": float(np.linalg.norm(tip - target)), "c_eff": c_eff,
+                "target_age_s": age}
+        return obs, reward, False, truncated, info
+
+
+def register() -> str:
+    """Register the env with Gymnasium (idempotent); returns its id."""
+    if ENV_ID not in gym.registry:
+        gym.register(ENV_ID, entry_point="studio.motion_env:MotionEnv")
+    return ENV_ID

@@ -1,0 +1,152 @@
+"""The RL user: a trained PPO motion policy driving the 32 muscles in the core's simulation.
+
+``load_rl_user(scene)`` reads ``models/motion_policy.zip`` (a stable-baselines3 PPO
+file) and its card ``models/motion_policy.json``. The policy's actor is copied into
+numpy once (torch is imported only then), so each 50 ms control step costs a few
+small matrix products. Actions are sampled from the policy's Gaussian with the
+``rng`` that the core hands to ``act`` (seeded per segment), so trials differ and
+the same seed gives the same numbers.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from .motion_task import (OBS_SIZE, MotionTask, action_to_excitation, obs_layout_json,
+                          rest_activation)
+from .scene import Scene
+
+MODELS_DIR = Path(__file__).resolve().parent.parent / "models"
+POLICY_FILE = "motion_policy.zip"
+CARD_FILE = "motion_policy.json"
+TRAIN_COMMAND = "python -m studio train-motion"
+LEAKY_SLOPE = 0.01   # torch.nn.LeakyReLU's default negative slope
+
+
+def file_hash(path: Path) -> str:
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()[:16]
+
+
+class NumpyPolicy:
+    """The actor of the PPO policy (256x256 LeakyReLU, tanh mean, state-independent std)."""
+
+    def __init__(self, weights: list[tuple[np.ndarray, np.ndarray]], log_std: np.ndarray):
+        self.weights = [(np.asarray(w, dtype=np.float64), np.asarray(b, dtype=np.float64))
+                        for w, b in weights]
+        self.std = np.exp(np.asarray(log_std, dtype=np.float64))
+
+    @classmethod
+    def from_state_dict(cls, sd: dict) -> "NumpyPolicy":
+        """From an SB3 policy state dict (tensors or arrays)."""
+        def arr(k):
+            v = sd[k]
+            return v.detach().cpu().numpy() if hasattr(v, "detach") else np.asarray(v)
+        hidden = sorted({int(k.split(".")[2]) for k in sd
+                         if k.startswith("mlp_extractor.policy_net.") and k.endswith(".weight")})
+        weights = [(arr(f"mlp_extractor.policy_net.{i}.weight"),
+                    arr(f"mlp_extractor.policy_net.{i}.bias")) for i in hidden]
+        weights.append((arr("action_net.0.weight"), arr("action_net.0.bias")))
+        return cls(weights, arr("log_std"))
+
+    def mean(self, obs: np.ndarray) -> np.ndarray:
+        """Mean action in [-1, 1] for one observation (or a batch, last axis = features)."""
+        x = np.asarray(obs, dtype=np.float64)
+        for w, b in self.weights[:-1]:
+            x = x @ w.T + b
+            x = np.where(x > 0, x, LEAKY_SLOPE * x)
+        w, b = self.weights[-1]
+        return np.tanh(x @ w.T + b)
+
+    def sample(self, obs: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        """A draw from the Gaussian N(mean, std), clipped to [-1, 1] as SB3 clips it."""
+        mu = self.mean(obs)
+        return np.clip(mu + self.std * rng.standard_normal(mu.shape), -1.0, 1.0)
+
+
+def load_policy_file(path: Path) -> NumpyPolicy:
+    """The actor of an SB3 PPO zip (imports torch and stable-baselines3 lazily)."""
+    import torch
+    torch.set_num_threads(1)
+    from stable_baselines3.common.save_util import load_from_zip_file
+
+    _, params, _ = load_from_zip_file(str(path), device="cpu", print_system_info=False)
+    return NumpyPolicy.from_state_dict(params["policy"])
+
+
+@dataclass(frozen=True)
+class RLState:
+    target: np.ndarray | None = None
+
+
+class RLUser:
+    """A Controller (see ``studio.simulate``) whose excitations come from a PPO policy.
+
+    ``cache_id`` is the hash of the policy file: evaluations cached for one policy
+    are never served for another. ``deterministic=True`` uses the Gaussian's mean.
+    """
+
+    name = "rl"
+
+    def __init__(self, scene: Scene, policy: NumpyPolicy, card: dict, cache_id: str,
+                 deterministic: bool = False):
+        self.task = MotionTask(scene)
+        self.policy = policy
+        self.card = card
+        self.cache_id = cache_id
+        self.deterministic = deterministic
+
+    def initial(self, scene: Scene, data: mujoco.MjData):
+        a = rest_activation(scene)
+        scene.set_posture(data, scene.rest_z)
+        return RLState(), a
+
+    def start(self, scene: Scene, data: mujoco.MjData, state: RLState,
+              target: np.ndarray) -> RLState:
+        return RLState(np.asarray(target, dtype=float).copy())
+
+    def act(self, scene: Scene, data: mujoco.MjData, state: RLState,
+            rng: np.random.Generator) -> tuple[np.ndarray, RLState]:
+        obs = self.task.observe(data, state.target)
+        a = self.policy.mean(obs) if self.deterministic else self.policy.sample(obs, rng)
+        return action_to_excitation(a), state
+
+
+def _error(message: str):
+    from .evaluation import UserError
+    return UserError(message)
+
+
+def load_rl_user(scene: Scene, models_dir: str | Path | None = None,
+                 deterministic: bool = False) -> RLUser:
+    """The shipped RL user; a missing or stale policy raises UserError naming the fix."""
+    d = Path(models_dir) if models_dir is not None else MODELS_DIR
+    policy_path, card_path = d / POLICY_FILE, d / CARD_FILE
+    if not policy_path.is_file() or not card_path.is_file():
+        missing = policy_path if not policy_path.is_file() else card_path
+        raise _error(f"no trained motion policy: {missing} is missing; train one with "
+                     f"`{TRAIN_COMMAND}`")
+    try:
+        card = json.loads(card_path.read_text())
+    except (OSError, ValueError) as exc:
+        raise _error(f"cannot read the policy card {card_path} ({exc}); retrain with "
+                     f"`{TRAIN_COMMAND}`") from None
+    if card.get("scene_hash") != scene.hash:
+        raise _error(f"the motion policy in {policy_path} was trained for scene "
+                     f"{card.get('scene_hash')!r} but this scene is {scene.hash!r}; retrain with "
+                     f"`{TRAIN_COMMAND}`")
+    layout = card.get("observation_layout", {})
+    if layout.get("size") != OBS_SIZE or layout.get("terms") != obs_layout_json()["terms"]:
+        raise _error(f"the motion policy in {policy_path} expects another observation layout; "
+                     f"retrain with `{TRAIN_COMMAND}`")
+    try:
+        policy = load_policy_file(policy_path)
+    except Exception as exc:  # a corrupt or foreign zip: one line, not a traceback
+        raise _error(f"cannot load the motion policy {policy_path} ({type(exc).__name__}: "
+                     f"{exc}); retrain with `{TRAIN_COMMAND}`") from None
+    return RLUser(scene, policy, card, file_hash(policy_path), deterministic)
