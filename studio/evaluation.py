@@ -210,7 +210,7 @@ def costmap_png(cells: list[CellCost], path: str, title: str = "Effort per cell"
             text += f"\n{c.success_rate:.0%} ok"
         v = grid[r, k]
         dark = np.isfinite(v) and v > np.nanmean(grid)
-        ax.text(k, r, f"{c.cell}\n{text}", ha="center", va="center", fontsize=8,
+        ax.text(k, r, f"{c.cell}\n{text}", ha="center", va="center", fontsize=10,
                 color="white" if dark else "black")
     ax.set_xticks(range(cols), [f"col {k}" for k in range(cols)])
     ax.set_yticks(range(rows), ["top", "middle", "bottom"])
