@@ -1,0 +1,255 @@
+"""The SQLite store: crash safety, refusing foreign files, designs, jobs, the trial cache."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import sqlite3
+import subprocess
+import sys
+import textwrap
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from studio.cached_eval import evaluate_cached, trial_keys, user_hash
+from studio.evaluation import evaluate, get_user
+from studio.geometry import Layout, LayoutError
+from studio.scene import get_scene
+from studio.store import Store, StoreError, TrialKey, sanitize_name
+from studio.task import get_task
+
+BATCH = 25
+PAYLOAD = 400   # floats per row: makes each transaction take a while, so the kill lands mid-write
+
+WRITER = textwrap.dedent(f"""
+    import sys
+    from studio.store import Store, TrialKey
+    store = Store(sys.argv[1])
+    i = 0
+    while True:
+        items = {{}}
+        for j in range({BATCH}):
+            seed = i * {BATCH} + j
+            key = TrialKey("scene", "writer", "h", "three", (8, 9, 10), seed, "3cc-r")
+            items[key] = {{"batch": i, "seed": seed, "payload": [seed + k / 7 for k in range({PAYLOAD})]}}
+        store.put_trials(items)
+        i += 1
+""")
+
+
+def test_store_survives_a_process_killed_mid_write(tmp_path):
+    path = tmp_path / "studio.sqlite"
+    script = tmp_path / "writer.py"
+    script.write_text(WRITER)
+    reader = Store(path)
+    proc = subprocess.Popen([sys.executable, str(script), str(path)], stderr=subprocess.PIPE)
+    try:
+        deadline = time.monotonic() + 60
+        while reader.count_trials() < 4 * BATCH:
+            assert proc.poll() is None, proc.stderr.read().decode()
+            assert time.monotonic() < deadline, "writer made no progress"
+            time.sleep(0.02)
+    finally:
+        proc.send_signal(signal.SIGKILL)
+        proc.wait()
+    reader.close()
+
+    store = Store(path)   # opens (and recovers) the file the killed writer left
+    n = store.count_trials()
+    assert n >= 4 * BATCH and n % BATCH == 0
+    keys = [TrialKey("scene", "writer", "h", "three", (8, 9, 10), s, "3cc-r") for s in range(n + BATCH)]
+    got = store.get_trials(keys)
+    assert len(got) == n
+    assert sorted(k.seed for k in got) == list(range(n))   # whole batches, in order
+    for key, value in got.items():
+        assert value == {"batch": key.seed // BATCH, "seed": key.seed,
+                         "payload": [key.seed + k / 7 for k in range(PAYLOAD)]}
+    con = sqlite3.connect(path)
+    assert con.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
+    con.close()
+
+
+def test_a_corrupt_file_is_refused_and_left_alone(tmp_path):
+    path = tmp_path / "studio.sqlite"
+    data = np.random.default_rng(1).bytes(8192)
+    path.write_bytes(data)
+    with pytest.raises(StoreError, match="not an SQLite database") as e:
+        Store(path)
+    assert str(path) in str(e.value) and "move it away" in str(e.value)
+    assert path.read_bytes() == data
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["studio.sqlite"]
+
+
+def test_a_foreign_sqlite_file_is_refused_and_left_alone(tmp_path):
+    path = tmp_path / "studio.sqlite"
+    con = sqlite3.connect(path)
+    con.execute("CREATE TABLE photos (id INTEGER PRIMARY KEY, caption TEXT)")
+    con.executemany("INSERT INTO photos (caption) VALUES (?)", [("cat",), ("dog",)])
+    con.commit()
+    con.close()
+    before = path.read_bytes()
+    with pytest.raises(StoreError, match="another program") as e:
+        Store(path)
+    assert str(path) in str(e.value)
+    assert path.read_bytes() == before
+    con = sqlite3.connect(path)
+    assert con.execute("SELECT caption FROM photos ORDER BY id").fetchall() == [("cat",), ("dog",)]
+    con.close()
+
+
+def test_a_store_of_another_schema_version_is_refused(tmp_path):
+    path = tmp_path / "studio.sqlite"
+    Store(path).close()
+    con = sqlite3.connect(path)
+    con.execute("UPDATE studio_meta SET value='99' WHERE key='schema_version'")
+    con.commit()
+    con.close()
+    before = path.read_bytes()
+    with pytest.raises(StoreError, match="schema version '99'"):
+        Store(path)
+    assert path.read_bytes() == before
+
+
+def test_store_creates_its_folder_and_reopens(tmp_path):
+    path = tmp_path / "deep" / "er" / "studio.sqlite"
+    with Store(path) as s:
+        s.save_design("kept", (1, 2, 3))
+    assert Store(path).get_design("kept").layout == (1, 2, 3)
+
+
+def test_designs_save_get_rename_delete(tmp_path):
+    s = Store(tmp_path / "s.sqlite")
+    d = s.save_design("My layout 1", Layout((8, 9, 10)), notes="baseline")
+    assert (d.name, d.layout, d.task, d.notes) == ("My layout 1", (8, 9, 10), "three", "baseline")
+    assert s.get_design("My layout 1") == d
+    d2 = s.save_design("My layout 1", "2,3,4")           # update keeps created
+    assert d2.layout == (2, 3, 4) and d2.created == d.created and d2.updated >= d.updated
+    s.save_design("five_a.v2", (0, 1, 2, 3, 4), task="five")
+    assert sorted(x.name for x in s.list_designs()) == ["My layout 1", "five_a.v2"]
+
+    r = s.rename_design("My layout 1", "renamed")
+    assert r.layout == (2, 3, 4) and r.created == d.created
+    with pytest.raises(StoreError, match="no design named 'My layout 1'"):
+        s.get_design("My layout 1")
+    with pytest.raises(StoreError, match="already exists"):
+        s.rename_design("renamed", "five_a.v2")
+    with pytest.raises(StoreError, match="no design named 'ghost'"):
+        s.rename_design("ghost", "new")
+
+    s.delete_design("renamed")
+    assert [x.name for x in s.list_designs()] == ["five_a.v2"]
+    with pytest.raises(StoreError, match="no design named 'renamed'"):
+        s.delete_design("renamed")
+    assert Store(tmp_path / "s.sqlite").get_design("five_a.v2").task == "five"
+
+
+def test_designs_validate_their_layout(tmp_path):
+    s = Store(tmp_path / "s.sqlite")
+    with pytest.raises(LayoutError, match="cell 18"):
+        s.save_design("x", (1, 2, 18))
+    with pytest.raises(LayoutError, match="expects 3"):
+        s.save_design("x", (1, 2, 3, 4))
+    assert s.list_designs() == []
+
+
+@pytest.mark.parametrize("bad", ["../x", "a/b", "a\\b", "", "   ", "x" * 200, ".hidden", "tab\there",
+                                 "semi;colon", 5])
+def test_bad_design_names_are_refused(tmp_path, bad):
+    with pytest.raises(StoreError, match="design name"):
+        sanitize_name(bad)
+    with pytest.raises(StoreError, match="design name"):
+        Store(tmp_path / "s.sqlite").save_design(bad, (8, 9, 10))
+
+
+def test_good_design_names_pass():
+    assert sanitize_name("  Layout-2_b.final ") == "Layout-2_b.final"
+    assert sanitize_name("x" * 64) == "x" * 64
+
+
+def test_jobs_create_update_list_interrupt(tmp_path):
+    s = Store(tmp_path / "s.sqlite")
+    a = s.create_job("optimize", {"method": "bo", "budget": 20})
+    b = s.create_job("compare", {"layouts": [[8, 9, 10], [0, 1, 2]]})
+    c = s.create_job("optimize", {"method": "random"})
+    job = s.get_job(a)
+    assert (job.kind, job.config, job.status, job.progress) == ("optimize", {"method": "bo", "budget": 20},
+                                                                 "queued", 0.0)
+    assert job.best_layout is None and job.result is None and job.error is None
+
+    s.update_job(a, status="running", progress=0.5, best_effort=1.25, best_layout=(2, 3, 4))
+    s.update_job(b, status="done", progress=1.0, result={"best": [8, 9, 10]})
+    s.update_job(c, status="running")
+    job = s.get_job(a)
+    assert (job.status, job.progress, job.best_effort, job.best_layout) == ("running", 0.5, 1.25, (2, 3, 4))
+    assert s.get_job(b).result == {"best": [8, 9, 10]}
+    assert [j.id for j in s.list_jobs()] == [c, b, a]
+
+    other = Store(tmp_path / "s.sqlite")          # e.g. the server restarting
+    assert other.mark_interrupted() == 2
+    assert {j.id: j.status for j in s.list_jobs()} == {a: "interrupted", b: "done", c: "interrupted"}
+    assert other.mark_interrupted() == 0
+
+    with pytest.raises(StoreError, match="status 'paused'"):
+        s.update_job(a, status="paused")
+    with pytest.raises(StoreError, match="progress 1.5"):
+        s.update_job(a, progress=1.5)
+    with pytest.raises(StoreError, match="no job with id 999"):
+        s.update_job(999, status="done")
+    with pytest.raises(StoreError, match="no job with id 999"):
+        s.get_job(999)
+
+
+# -- the evaluation cache --------------------------------------------------------------
+
+LAYOUT = Layout((8, 9, 10))
+
+
+def test_cached_evaluation_equals_evaluate_and_is_reused(tmp_path):
+    path = tmp_path / "s.sqlite"
+    first = evaluate_cached(LAYOUT, trials=2, seed=3, store=Store(path))
+    plain = evaluate(LAYOUT, trials=2, seed=3)
+    assert replace(first, wall_s=0) == replace(plain, wall_s=0)
+
+    store = Store(path)                                   # a second connection to the same file
+    scene, user = get_scene(), get_user("planner")
+    keys = trial_keys(LAYOUT, get_task("three"), user, scene, [3, 4], "3cc-r")
+    held = store.get_trials(keys)
+    assert store.count_trials() == 2 and set(held) == set(keys)
+    assert [sum(held[k]["efforts"]) for k in keys] == pytest.approx(list(plain.per_trial), abs=0)
+    again = evaluate_cached(LAYOUT, trials=2, seed=3, store=store)
+    assert replace(again, wall_s=0) == replace(plain, wall_s=0)
+
+    # The numbers come from the store: a doctored row shows up in the result.
+    doctored = dict(held[keys[0]], efforts=[1.0, 2.0, 3.0])
+    store.put_trials({keys[0]: doctored})
+    assert evaluate_cached(LAYOUT, trials=2, seed=3, store=Store(path)).per_trial[0] == 6.0
+
+
+def test_changed_seed_or_effort_model_misses_the_cache(tmp_path):
+    store = Store(tmp_path / "s.sqlite")
+    evaluate_cached(LAYOUT, trials=2, seed=0, store=store)
+    assert store.count_trials() == 2
+    shifted = evaluate_cached(LAYOUT, trials=2, seed=1, store=store)   # seed 1 cached, seed 2 new
+    assert store.count_trials() == 3
+    assert replace(shifted, wall_s=0) == replace(evaluate(LAYOUT, trials=2, seed=1), wall_s=0)
+    ce = evaluate_cached(LAYOUT, trials=2, seed=0, effort_model="ce", store=store)
+    assert store.count_trials() == 5
+    assert replace(ce, wall_s=0) == replace(evaluate(LAYOUT, trials=2, seed=0, effort_model="ce"),
+                                            wall_s=0)
+
+
+def test_trial_keys_depend_on_everything_that_changes_the_numbers():
+    scene, user = get_scene(), get_user("planner")
+    base = trial_keys(LAYOUT, get_task("three"), user, scene, [0], "3cc-r")[0]
+    variants = [replace(base, scene_hash="other"), replace(base, user_hash="other"),
+                replace(base, task="five"), replace(base, layout=(9, 8, 10)),
+                replace(base, seed=1), replace(base, effort_model="ce"), replace(base, user="rl")]
+    digests = {base.digest()} | {v.digest() for v in variants}
+    assert len(digests) == len(variants) + 1
+    assert base.digest() == replace(base).digest()
+    assert user_hash(user) == user_hash(user) and len(user_hash(user)) == 16
