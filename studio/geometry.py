@@ -8,7 +8,7 @@ user's right and ``v`` up. Cells are numbered row-major from the top-left:
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Iterable, Sequence
+from typing import Iterable
 
 import numpy as np
 
@@ -134,10 +134,3 @@ class Layout:
     def normalized(self) -> np.ndarray:
         """Button centres as normalized (x, y) in [0, 1], shape (n_buttons, 2)."""
         return np.array([self.canvas.cell_normalized(c) for c in self.cells])
-
-
-def canvas_to_world(uv: Sequence[float] | np.ndarray, centre: np.ndarray,
-                    right: np.ndarray, up: np.ndarray) -> np.ndarray:
-    """Map canvas (u, v) to world points given the canvas centre and unit axes."""
-    uv = np.asarray(uv, dtype=float)
-    return centre + uv[..., :1] * right + uv[..., 1:2] * up

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import hashlib
 import warnings
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import cached_property
 
 import mujoco
@@ -104,18 +104,10 @@ def build_spec(config: SceneConfig = SceneConfig()) -> mujoco.MjSpec:
             spec.delete(act)
             if tendon is not None:
                 spec.delete(tendon)
-    arm_joints = {j + "_r" for j in FREE_JOINTS}
-    free_body = None
+    wrist = spec.joint("flexion_r").parent      # the last arm body; everything below is the hand
     for joint in list(spec.joints):
-        if joint.name == "flexion_r":
-            free_body = joint.parent
-    finger_root_bodies = set()
-    for joint in list(spec.joints):
-        body = joint.parent
-        if body is not free_body and _is_below(body, free_body):
-            finger_root_bodies.add(body.name)
+        if joint.parent is not wrist and _is_below(joint.parent, wrist):
             spec.delete(joint)
-    del arm_joints, finger_root_bodies
 
     # Contacts: only torso/head against the arm and controller.
     # The humerus head sits inside the thorax capsules at the shoulder, so it is left out.
@@ -132,7 +124,8 @@ def build_spec(config: SceneConfig = SceneConfig()) -> mujoco.MjSpec:
             geom.contype, geom.conaffinity = 0, 0
 
     # The controller, welded to the hand along its long axis (measured at qpos0).
-    axis_local, grip_local = _hand_axis(spec)
+    geometry = _arm_geometry()
+    axis_local, grip_local = geometry["axis_local"], geometry["grip_local"]
     hand = spec.body("thirdmc_r")
     ctrl = hand.add_body(name="controller", pos=grip_local)
     tip = axis_local * config.tip_length - grip_local
@@ -146,8 +139,8 @@ def build_spec(config: SceneConfig = SceneConfig()) -> mujoco.MjSpec:
     ctrl.add_site(name="tip", pos=tip, size=[0.008, 0, 0], rgba=[1, 0.2, 0.1, 1])
 
     # The eye point on the head; the canvas is placed from it.
-    eye = _eye_world(config)
-    spec.body("head").add_site(name="eye", pos=_arm_geometry()["head_rot"].T @ np.asarray(config.eye_offset),
+    eye = geometry["head"] + np.asarray(config.eye_offset)
+    spec.body("head").add_site(name="eye", pos=geometry["head_rot"].T @ np.asarray(config.eye_offset),
                                size=[0.01, 0, 0], rgba=[0.1, 0.6, 1, 1])
     centre = eye + np.array([0.0, -config.canvas.distance, 0.0])
     c = config.canvas
@@ -200,15 +193,6 @@ def _arm_geometry() -> dict:
             head=data.body("head").xpos.copy(),
             head_rot=data.body("head").xmat.reshape(3, 3).copy())
     return _GEOMETRY_CACHE
-
-
-def _hand_axis(spec) -> tuple[np.ndarray, np.ndarray]:
-    g = _arm_geometry()
-    return g["axis_local"], g["grip_local"]
-
-
-def _eye_world(config: SceneConfig) -> np.ndarray:
-    return _arm_geometry()["head"] + np.asarray(config.eye_offset)
 
 
 class Scene:
