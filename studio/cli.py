@@ -120,7 +120,8 @@ def cmd_evaluate(args) -> None:
     r = evaluate(layout, task, user=args.user, trials=args.trials, seed=args.seed,
                  effort_model=args.effort)
     lines = [f"layout {layout} ({r.task}-button task, {r.user} user, {r.trials} trials, seed {r.seed})",
-             f"effort F = {r.mean:.3f} +- {r.std:.3f} (sum of C_eff, {r.effort_model})"]
+             f"effort F = {r.mean:.3f} +- {r.std:.3f} (sum of C_eff, {r.effort_model})"
+             + (f", 95% CI of the mean {r.ci95[0]:.3f}-{r.ci95[1]:.3f}" if r.ci95 else "")]
     lines += [f"  button {b.button + 1} in cell {b.cell:2d}: F_{b.button + 1} = {b.mean:.3f}"
               for b in r.per_button]
     lines.append(f"success {r.success_rate:.0%}, completion {r.completion_time_s:.2f} s, "

@@ -95,11 +95,22 @@ class Evaluation:
     def std(self) -> float:
         return float(np.std(self.per_trial, ddof=1)) if len(self.per_trial) > 1 else 0.0
 
+    @property
+    def ci95(self) -> tuple[float, float] | None:
+        """95 % confidence interval of the mean effort (Student t), None for one trial."""
+        n = len(self.per_trial)
+        if n < 2:
+            return None
+        from scipy import stats
+        half = float(stats.t.ppf(0.975, n - 1)) * self.std / np.sqrt(n)
+        return self.mean - half, self.mean + half
+
     def to_json(self) -> dict:
         return {
             "layout": list(self.layout), "user": self.user, "task": self.task,
             "trials": self.trials, "seed": self.seed, "effort_model": self.effort_model,
-            "effort": {"mean": self.mean, "std": self.std, "per_trial": list(self.per_trial)},
+            "effort": {"mean": self.mean, "std": self.std, "per_trial": list(self.per_trial),
+                       "ci95": list(self.ci95) if self.ci95 else None},
             "per_button": [asdict(b) for b in self.per_button],
             "success_rate": self.success_rate, "press_rate": self.press_rate,
             "completion_time_s": self.completion_time_s, "wall_s": self.wall_s,
