@@ -255,8 +255,12 @@ class Store:
                 if con.in_transaction:
                     con.execute("ROLLBACK")
                 raise
-            con.execute("PRAGMA journal_mode=WAL")
+            self._use_wal(con)
             con.execute("PRAGMA synchronous=NORMAL")   # atomic in WAL; durable past a crash
+        except sqlite3.OperationalError as exc:
+            con.close()
+            raise StoreError(f"cannot open {str(self.path)!r}: {exc}; is another program "
+                             "holding it locked?") from None
         except sqlite3.DatabaseError as exc:
             con.close()
             raise self._refuse(f"cannot be used as a store ({exc})") from None
@@ -264,6 +268,19 @@ class Store:
             con.close()
             raise
         self._db, self._pid = con, os.getpid()
+
+    @staticmethod
+    def _use_wal(con: sqlite3.Connection) -> None:
+        """Switch to WAL (persistent in the file); a brief lock race is retried."""
+        for attempt in range(50):
+            try:
+                if con.execute("PRAGMA journal_mode").fetchone()[0].lower() == "wal":
+                    return
+                con.execute("PRAGMA journal_mode=WAL")
+            except sqlite3.OperationalError:
+                if attempt == 49:
+                    raise
+                time.sleep(0.05)
 
     def _con(self) -> sqlite3.Connection:
         """The connection, reopened in a forked child (SQLite connections must not cross forks)."""
