@@ -81,7 +81,7 @@ class Comparison:
         if f.chi2 is None:
             lines.append(f"Friedman: not defined ({f.note})")
         else:
-            lines.append(f"Friedman chi2({f.df}) = {f.chi2:.3f}, p = {_p(f.p)}"
+            lines.append(f"Friedman chi2({f.df}) = {f.chi2:.3f}, p {_p_eq(f.p)}"
                          + (f"  ({f.note})" if f.note else ""))
         lines += ["",
                   f"Wilcoxon signed-rank post-hoc (two-sided), Holm-corrected over "
@@ -121,6 +121,11 @@ def check_layouts(layouts: Sequence[Layout | Sequence[int]], task: str = "three"
             raise LayoutError(f"layout {lay} is given twice; expected distinct layouts")
         seen.add(lay.cells)
     return out
+
+
+def _p_eq(p: float | None) -> str:
+    text = _p(p)
+    return text if text.startswith("<") else f"= {text}"
 
 
 def compare_layouts(layouts: Sequence[Layout], user: str = "planner", task: str = "three",
@@ -165,7 +170,7 @@ def box_plot_png(comparison: Comparison, path: str | Path) -> None:
     for i, d in enumerate(data, start=1):
         ax.scatter(i + rng.uniform(-0.12, 0.12, len(d)), d, s=10, alpha=0.5, color="tab:blue")
     f = comparison.friedman
-    sub = (f"Friedman chi2({f.df}) = {f.chi2:.2f}, p = {_p(f.p)}" if f.chi2 is not None
+    sub = (f"Friedman chi2({f.df}) = {f.chi2:.2f}, p {_p_eq(f.p)}" if f.chi2 is not None
            else "Friedman: not defined for 2 layouts")
     ax.set_title(f"Effort per trial ({comparison.trials} trials, {comparison.user} user)\n{sub}",
                  fontsize=9)
