@@ -105,7 +105,7 @@ class Comparison:
 def _p(p: float | None) -> str:
     if p is None:
         return "-"
-    return "<0.0001" if p < 1e-4 else f"{p:.4f}"
+    return "< 0.0001" if p < 1e-4 else f"{p:.4f}"
 
 
 def check_layouts(layouts: Sequence[Layout | Sequence[int]], task: str = "three") -> list[Layout]:
