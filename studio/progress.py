@@ -1,4 +1,4 @@
-"""Progress bars on stderr (tqdm), silent when stderr is not a terminal unless forced."""
+"""Progress bars on stderr (tqdm), so stdout stays clean for `--json`."""
 
 from __future__ import annotations
 
