@@ -1,0 +1,242 @@
+"""Background jobs: optimizations and comparisons in spawned processes, kept in the store.
+
+Each job is a row in the store (``create_job``) and one ``multiprocessing`` 'spawn'
+process that writes its own progress, best layout and result to that row, so the
+page stays responsive and a reload or a restart shows every job again. The server
+only reads the rows and holds a cancel Event per live process. A job whose process
+dies without a final status is marked failed; jobs cut off by a server restart are
+marked interrupted by ``Store.mark_interrupted()`` at start-up.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import os
+import threading
+import time
+import traceback
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..errors import StudioError
+from ..store import Job, Store
+
+KINDS = ("optimize", "compare")
+OPT_METHODS = ("random", "exhaustive", "bo", "rl")
+PROGRESS_EVERY_S = 0.2        # a job writes its progress at most this often
+CANCEL_GRACE_S = 15.0         # after this, a cancelled job's process is terminated
+FINAL = ("done", "cancelled", "failed", "interrupted")
+
+
+class JobError(StudioError):
+    """A job that cannot be started as asked."""
+
+
+class _Stop:
+    """The cancel flag a job sees: set by the server, or by the server's death.
+
+    A server killed without cleanup leaves its job processes orphaned; they notice
+    (their parent changes) and stop within one evaluation, marked interrupted.
+    """
+
+    def __init__(self, event, parent_pid: int):
+        self.event, self.parent_pid = event, parent_pid
+
+    def orphaned(self) -> bool:
+        return os.getppid() != self.parent_pid
+
+    def is_set(self) -> bool:
+        return self.event.is_set() or self.orphaned()
+
+
+def _job_main(store_path: str, job_id: int, kind: str, config: dict, event,
+              parent_pid: int) -> None:
+    """Entry point of a job process (spawned: imports only what it needs)."""
+    cancel = _Stop(event, parent_pid)
+    try:
+        import torch
+        torch.set_num_threads(1)
+    except Exception:
+        pass
+    store = Store(store_path)
+    store.update_job(job_id, status="running", progress=0.0)
+    last = [0.0]
+
+    def write(progress: float, best_effort=None, best_layout=None, force=False) -> None:
+        now = time.monotonic()
+        if not force and now - last[0] < PROGRESS_EVERY_S:
+            return
+        last[0] = now
+        store.update_job(job_id, progress=min(max(progress, 0.0), 1.0),
+                         best_effort=best_effort, best_layout=best_layout)
+
+    try:
+        if kind == "optimize":
+            from ..optimize import OptimizeConfig, run_optimization
+
+            cfg = OptimizeConfig(method=config["method"], buttons=int(config.get("buttons", 3)),
+                                 user=config.get("user", "planner"), budget=config.get("budget"),
+                                 trials=int(config.get("trials", 1)), seed=int(config.get("seed", 0)))
+
+            def progress(done, total, best_effort, best_layout):
+                write(done / total if total else 0.0, best_effort, best_layout)
+
+            res = run_optimization(cfg, progress=progress, cancel=cancel, store=store)
+            out = res.to_json()
+            status = "done"
+            if res.cancelled:
+                status = "interrupted" if cancel.orphaned() else "cancelled"
+            store.update_job(job_id, status=status,
+                             progress=1.0 if not res.cancelled else None,
+                             best_effort=res.best_effort, best_layout=res.best_layout,
+                             result=out)
+        elif kind == "compare":
+            from ..compare import compare_layouts
+
+            def progress(done, total):
+                if cancel.is_set():
+                    raise _Cancelled()
+                write(done / total if total else 0.0)
+
+            try:
+                cmp = compare_layouts([tuple(x) for x in config["layouts"]],
+                                      user=config.get("user", "planner"),
+                                      task=config.get("task", "three"),
+                                      trials=int(config.get("trials", 10)),
+                                      seed=int(config.get("seed", 0)), store=store,
+                                      progress=progress)
+            except _Cancelled:
+                store.update_job(job_id, status="interrupted" if cancel.orphaned() else "cancelled")
+                store.close()
+                return
+            out = cmp.to_json()
+            out["table"] = cmp.table()
+            out["names"] = config.get("names")
+            best = min(cmp.evaluations, key=lambda e: e.mean)
+            store.update_job(job_id, status="done", progress=1.0, best_effort=best.mean,
+                             best_layout=best.layout, result=out)
+        else:
+            raise JobError(f"unknown job kind {kind!r}; expected one of {', '.join(KINDS)}")
+    except BaseException as exc:  # the row says why; the server shows it
+        msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        if not isinstance(exc, StudioError):
+            traceback.print_exc()
+            msg = f"{type(exc).__name__}: {msg}"
+        try:
+            store.update_job(job_id, status="failed", error=msg)
+        finally:
+            store.close()
+        return
+    store.close()
+
+
+class _Cancelled(Exception):
+    pass
+
+
+@dataclass
+class _Live:
+    process: mp.process.BaseProcess
+    cancel: object
+    cancelled_at: float | None = None
+
+
+class JobManager:
+    """Starts job processes and watches them; the store holds everything shown."""
+
+    def __init__(self, store: Store):
+        self.store = store
+        self._ctx = mp.get_context("spawn")
+        self._live: dict[int, _Live] = {}
+        self._lock = threading.Lock()
+
+    def start(self, kind: str, config: dict) -> int:
+        if kind not in KINDS:
+            raise JobError(f"unknown job kind {kind!r}; expected one of {', '.join(KINDS)}")
+        if kind == "optimize" and config.get("method") not in OPT_METHODS:
+            raise JobError(f"unknown method {config.get('method')!r}; expected one of "
+                           f"{', '.join(OPT_METHODS)}")
+        job_id = self.store.create_job(kind, config)
+        cancel = self._ctx.Event()
+        proc = self._ctx.Process(target=_job_main, name=f"studio-job-{job_id}",
+                                 args=(str(self.store.path), job_id, kind, config, cancel,
+                                       os.getpid()),
+                                 daemon=True)
+        proc.start()
+        with self._lock:
+            self._live[job_id] = _Live(proc, cancel)
+        return job_id
+
+    def is_live(self, job_id: int) -> bool:
+        with self._lock:
+            live = self._live.get(job_id)
+        return live is not None and live.process.is_alive()
+
+    def cancel(self, job_id: int) -> bool:
+        """Ask a live job to stop (it stops within one evaluation). False if not live here."""
+        with self._lock:
+            live = self._live.get(job_id)
+        if live is None or not live.process.is_alive():
+            return False
+        live.cancel.set()
+        live.cancelled_at = time.monotonic()
+        return True
+
+    def reap(self) -> None:
+        """Mark jobs whose process ended without a final status; enforce the cancel grace."""
+        with self._lock:
+            items = list(self._live.items())
+        for job_id, live in items:
+            p = live.process
+            if p.is_alive():
+                if live.cancelled_at is not None and time.monotonic() - live.cancelled_at > CANCEL_GRACE_S:
+                    p.terminate()
+                continue
+            p.join(timeout=0)
+            try:
+                job = self.store.get_job(job_id)
+            except StudioError:
+                job = None
+            if job is not None and job.status not in FINAL:
+                if live.cancelled_at is not None:
+                    self.store.update_job(job_id, status="cancelled")
+                else:
+                    self.store.update_job(job_id, status="failed",
+                                          error=f"the job process ended with exit code {p.exitcode}")
+            with self._lock:
+                self._live.pop(job_id, None)
+
+    def jobs(self) -> list[Job]:
+        return self.store.list_jobs()
+
+    def shutdown(self) -> None:
+        """Stop every live job process; a job cut off this way is marked interrupted."""
+        with self._lock:
+            items = list(self._live.items())
+        for _, live in items:
+            if live.process.is_alive():
+                live.process.terminate()
+        for job_id, live in items:
+            live.process.join(timeout=5.0)
+            if live.process.is_alive():
+                live.process.kill()
+                live.process.join(timeout=2.0)
+            try:
+                if self.store.get_job(job_id).status not in FINAL:
+                    self.store.update_job(job_id, status="interrupted",
+                                          error="the server stopped while the job ran")
+            except StudioError:
+                pass
+        with self._lock:
+            self._live.clear()
+
+
+def elapsed_s(job: Job, now: float | None = None) -> float:
+    now = time.time() if now is None else now
+    end = job.updated if job.status in FINAL else now
+    return max(0.0, end - job.created)
+
+
+def store_path(sessions_dir: str | os.PathLike | None) -> Path:
+    from ..store import DEFAULT_FILE, default_path
+    return default_path() if sessions_dir is None else Path(sessions_dir) / DEFAULT_FILE

@@ -1,0 +1,66 @@
+"""The studio session: one dataclass, shared by every browser tab.
+
+Decision (issue 5, item 8): all tabs share one session. The GUI lives on the server
+(viser's server-level GUI and scene), so an edit in one tab shows in every tab, and
+every change goes through ``StudioApp`` under one lock, in order. Two tabs cannot
+corrupt the state: their edits are serialized, the last one wins, and each tab sees
+the result. Only the camera is per tab. Saved designs and jobs live in the SQLite
+store, which is safe across processes and server restarts.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from ..evaluation import CellCost, Evaluation
+from ..geometry import Layout
+from .editing import History, default_layout
+from .replay import Replay
+
+
+@dataclass
+class Candidate:
+    """A layout offered for loading (from a job's result)."""
+
+    label: str
+    cells: tuple[int, ...]
+    task: str
+    effort: float | None = None
+
+
+@dataclass
+class StudioState:
+    """Everything one studio session shows. Mutated only under StudioApp.lock."""
+
+    task: str = "three"
+    layout: Layout = field(default_factory=lambda: default_layout("three"))
+    history: History = field(default_factory=History)
+    seed: int = 0
+    # The effort of the layout on screen (planner, 1 trial), and whether it is pending.
+    evaluation: Evaluation | None = None
+    evaluation_key: tuple | None = None
+    evaluation_error: str = ""
+    evaluating: bool = False
+    # The last refusal or notice, shown under the layout editor.
+    message: str = ""
+    message_level: str = "info"          # info | error
+    show_costmap: bool = False
+    costmap: list[CellCost] | None = None
+    costmap_error: str = ""
+    # Replay of the chosen simulated user on the current layout.
+    replay_user: str = "planner"
+    replay: Replay | None = None
+    replay_error: str = ""
+    frame: int = 0
+    playing: bool = False
+    speed: float = 1.0
+    colour_by: str = "activation"
+    # Sessions, jobs and comparisons.
+    candidates: list[Candidate] = field(default_factory=list)
+    compare_job: int | None = None
+    version: int = 0                     # bumped on every layout change
+
+    @property
+    def key(self) -> tuple:
+        """What an evaluation of the current state must match."""
+        return (self.task, self.layout.cells, self.seed)
