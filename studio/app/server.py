@@ -29,7 +29,7 @@ from ..task import TASKS, get_task
 from .editing import DropRefused, cell_at, layout_for_task, move_button
 from .jobs import FINAL, OPT_METHODS, JobManager, elapsed_s, store_path
 from .replay import QUANTITIES, Replay, effort_figure, heatmap_figure, legend_css
-from .service import Result, Worker, compute
+from .service import Result, Worker, compute, quiet_stdout
 from .sessions import ImportRefused, export_text, parse_layout
 from .state import Candidate, StudioState
 
@@ -60,8 +60,9 @@ class StudioApp:
         self.drawing = None
         self.view = None
         self.load_error = ""
-        self.server = viser.ViserServer(host=host, port=port, label="Fatigue Studio",
-                                        verbose=verbose)
+        with quiet_stdout():       # viser's banner; serve() prints the URL itself
+            self.server = viser.ViserServer(host=host, port=port, label="Fatigue Studio",
+                                            verbose=verbose)
         self.host = host
         self.port = self.server.get_port()
         self._play_t = 0.0
@@ -89,11 +90,13 @@ class StudioApp:
     # -- life cycle ----------------------------------------------------------------------
     def stop(self) -> None:
         self._stop.set()
+        self._threads[0].join(timeout=60.0)    # let the scene finish building first
         self.eval_worker.stop()
         self.side_worker.stop()
         self.jobs.shutdown()
         try:
-            self.server.stop()
+            with quiet_stdout():
+                self.server.stop()
         finally:
             for t in self._threads:
                 t.join(timeout=3.0)
@@ -964,6 +967,12 @@ def serve(host: str = "127.0.0.1", port: int = 8080, open_browser: bool = True,
                          "it has no login. Stop it with Ctrl+C when done.\n")
     if not 0 <= port <= 65535:
         raise StudioError(f"--port {port} is not a port number; expected 0-65535")
+
+    def _terminate(signum, frame):
+        raise KeyboardInterrupt
+
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGTERM, _terminate)   # stop like Ctrl+C: jobs marked interrupted
     app = StudioApp(host=host, port=port, sessions_dir=sessions_dir)
     if app.port != port:
         print(f"port {port} is taken; using {app.port}", flush=True)
@@ -974,11 +983,6 @@ def serve(host: str = "127.0.0.1", port: int = 8080, open_browser: bool = True,
     if open_browser:
         threading.Thread(target=webbrowser.open, args=(app.url,), daemon=True).start()
 
-    def _terminate(signum, frame):
-        raise KeyboardInterrupt
-
-    if threading.current_thread() is threading.main_thread():
-        signal.signal(signal.SIGTERM, _terminate)
     try:
         while True:
             time.sleep(1.0)

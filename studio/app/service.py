@@ -8,6 +8,8 @@ A worker thread serves the newest request only: dragging quickly never queues st
 
 from __future__ import annotations
 
+import contextlib
+import sys
 import threading
 import time
 import traceback
@@ -94,3 +96,8 @@ class Worker:
                 with self._cv:
                     self.busy = False
 
+
+
+def quiet_stdout():
+    """Send stdout to stderr for a while (viser prints a banner and 'Server stopped')."""
+    return contextlib.redirect_stdout(sys.stderr)

@@ -1,0 +1,249 @@
+"""The studio server without a browser: start-up, editing, jobs, sessions, restarts."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+import urllib.request
+from pathlib import Path
+
+import pytest
+
+from studio.app.server import StudioApp
+from studio.store import Store
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def wait_for(predicate, timeout: float = 60.0, what: str = "condition"):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        value = predicate()
+        if value:
+            return value
+        time.sleep(0.05)
+    raise AssertionError(f"timed out waiting for {what}")
+
+
+@pytest.fixture
+def app(tmp_path):
+    a = StudioApp(port=free_port(), sessions_dir=str(tmp_path / "sessions"))
+    assert a.scene_ready.wait(60) and not a.load_error
+    assert a.wait_idle(60)
+    yield a
+    a.stop()
+
+
+def get(url: str) -> int:
+    with urllib.request.urlopen(url, timeout=2) as r:
+        return r.status
+
+
+def test_cli_serve_answers_within_15_s_and_stops_cleanly(tmp_path):
+    port = free_port()
+    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+    proc = subprocess.Popen([sys.executable, "-m", "studio", "serve", "--no-browser", "--port",
+                             str(port), "--sessions", str(tmp_path / "s")], cwd=ROOT, env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        t0 = time.monotonic()
+        status = None
+        while time.monotonic() - t0 < 15.0 and status is None:
+            try:
+                status = get(f"http://127.0.0.1:{port}/")
+            except OSError:
+                time.sleep(0.1)
+        assert status == 200, "the studio did not answer on 127.0.0.1 within 15 s"
+        first = proc.stdout.readline()
+        assert first.startswith(f"Fatigue Studio: http://127.0.0.1:{port}"), first
+    finally:
+        proc.send_signal(signal.SIGTERM)
+        out, err = proc.communicate(timeout=30)
+    assert proc.returncode == 0, err
+    assert "stopping the studio" in out
+    assert (tmp_path / "s" / "studio.sqlite").is_file()
+
+
+def test_taken_port_moves_to_the_next_free_one(tmp_path):
+    with socket.socket() as blocker:
+        blocker.bind(("127.0.0.1", 0))
+        blocker.listen()
+        port = blocker.getsockname()[1]
+        a = StudioApp(port=port, sessions_dir=str(tmp_path))
+        try:
+            assert a.port > port
+            assert get(a.url + "/") == 200
+        finally:
+            a.stop()
+
+
+def test_remote_host_needs_the_flag_on_the_command_line():
+    r = subprocess.run([sys.executable, "-m", "studio", "serve", "--no-browser", "--host",
+                        "0.0.0.0"], cwd=ROOT, capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2
+    assert len(r.stderr.strip().splitlines()) == 1 and "--allow-remote" in r.stderr
+
+
+def test_edit_evaluate_refuse_undo(app):
+    first = app.state.evaluation.mean
+    assert "F = " in app.md_effort.content and f"{first:.3f}" in app.md_effort.content
+    assert app.move(0, 2)
+    assert app.wait_idle()
+    assert app.state.layout.cells == (2, 9, 10)
+    assert app.state.evaluation.layout == (2, 9, 10) and app.state.evaluation.mean != first
+    assert app.dd_cells[0].value == "2"
+    # Occupied and off-canvas drops are refused with a message; nothing changes.
+    assert not app.move(1, 2)
+    assert "cell 2 is taken by button 1" in app.md_message.content
+    assert not app.move(2, None)
+    assert "off the canvas" in app.md_message.content
+    assert app.state.layout.cells == (2, 9, 10)
+    # A refused drop through the drag path puts the button back on its cell.
+    app._on_drag(1, "end", (10.0, 10.0))
+    assert app.state.layout.cells == (2, 9, 10)
+    local = app.view._buttons[1].position
+    assert abs(local[2] - app.scene.canvas.cell_uv(9)[1]) < 1e-9
+    # A drag that ends inside cell 4 moves button 3 there.
+    app._on_drag(2, "end", app.scene.canvas.cell_uv(4))
+    assert app.wait_idle() and app.state.layout.cells == (2, 9, 4)
+    app.undo()
+    assert app.wait_idle() and app.state.layout.cells == (2, 9, 10)
+    app.undo()
+    assert app.wait_idle() and app.state.layout.cells == (8, 9, 10)
+    assert app.state.evaluation.mean == first
+    assert app.btn_undo.disabled
+
+
+def test_five_button_task(app):
+    app.set_task("five")
+    assert app.wait_idle(60)
+    assert len(app.state.layout) == 5 and app.state.layout.cells[:3] == (8, 9, 10)
+    assert len(app.state.evaluation.per_button) == 5
+    assert all(dd.visible for dd in app.dd_cells)
+    app.set_task("three")
+    assert app.wait_idle()
+    assert not app.dd_cells[3].visible and app.state.layout.cells == (8, 9, 10)
+
+
+def test_replay_advances_and_poses_the_arm(app):
+    rp = app.state.replay
+    assert rp is not None and rp.layout == (8, 9, 10)
+    start = [tuple(f.position) for f in app.view._frames]
+    app.play()
+    wait_for(lambda: not app.state.playing and app.state.frame == rp.n - 1, 30, "the replay to end")
+    end = [tuple(f.position) for f in app.view._frames]
+    assert start != end
+    assert app.sl_time.value == pytest.approx(rp.duration, abs=0.051)
+    assert app.view._buttons[2].color == (60, 170, 90)      # the last button was pressed
+
+
+def test_sessions_in_the_app(app, tmp_path):
+    assert app.save_design("first try", "my notes")
+    assert app.dd_designs.value == "first try"
+    assert not app.save_design("../evil")
+    assert "not allowed" in app.md_sessions.content
+    assert app.move(0, 1) and app.wait_idle()
+    assert app.load_design("first try") and app.wait_idle()
+    assert app.state.layout.cells == (8, 9, 10)
+    assert app.rename_design("first try", "second try")
+    assert [d.name for d in app.store.list_designs()] == ["second try"]
+    # Export writes metres; import validates and changes nothing on a bad file.
+    app.tx_name.value = "second try"
+    path = app.export_layout()
+    doc = json.loads(path.read_text())
+    assert path.parent == Path(app.store.path).parent / "exports" and doc["cells"] == [8, 9, 10]
+    before = [(d.name, d.layout) for d in app.store.list_designs()]
+    assert not app.import_layout(b"{broken")
+    assert "Import refused" in app.md_sessions.content
+    assert app.state.layout.cells == (8, 9, 10)
+    doc["cells"], doc["name"] = [0, 1, 2], "imported one"
+    del doc["buttons"]
+    assert app.import_layout(json.dumps(doc).encode()) and app.wait_idle()
+    assert app.state.layout.cells == (0, 1, 2) and app.tx_name.value == "imported one"
+    assert [(d.name, d.layout) for d in app.store.list_designs()] == before
+    assert app.delete_design("second try")
+    assert app.store.list_designs() == []
+
+
+def test_designs_survive_a_restart_and_cut_off_jobs_are_interrupted(tmp_path):
+    sessions = str(tmp_path / "sessions")
+    a = StudioApp(port=free_port(), sessions_dir=sessions)
+    try:
+        assert a.scene_ready.wait(60)
+        a.save_design("keep me", "through a restart")
+        # A long comparison, cut off by the stop.
+        a.store.save_design("a", (8, 9, 10))
+        a.store.save_design("b", (0, 1, 2))
+        job = a.start_compare(["a", "b"], trials=200)
+        wait_for(lambda: a.store.get_job(job).status == "running", 60, "the job to run")
+    finally:
+        a.stop()
+    assert Store(Path(sessions) / "studio.sqlite").get_job(job).status == "interrupted"
+    # A job row left running by a killed server is marked interrupted at the next start.
+    st = Store(Path(sessions) / "studio.sqlite")
+    ghost = st.create_job("optimize", {"method": "random", "budget": 5})
+    st.update_job(ghost, status="running", progress=0.4)
+    st.close()
+    b = StudioApp(port=free_port(), sessions_dir=sessions)
+    try:
+        assert b.interrupted_at_start == 1
+        assert b.store.get_job(ghost).status == "interrupted"
+        assert "keep me" in b.dd_designs.options
+        assert b.load_design("keep me")
+        wait_for(lambda: ghost in b._job_rows and "interrupted" in b._job_rows[ghost]["md"].content,
+                 10, "the interrupted job row")
+    finally:
+        b.stop()
+
+
+def test_compare_job_runs_in_the_background(app):
+    app.store.save_design("centre", (8, 9, 10))
+    app.store.save_design("top", (1, 2, 3))
+    app._refresh_designs()
+    assert set(app._design_boxes) == {"centre", "top"}
+    assert app.start_compare([]) is None and "at least two" in app.md_compare.content
+    for box in app._design_boxes.values():
+        box.value = True
+    job = app.start_compare(trials=3)
+    assert job is not None
+    wait_for(lambda: app._compare_shown == job, 120, "the comparison result")
+    assert app.store.get_job(job).status == "done"
+    assert "| centre | 8,9,10 |" in app.md_compare.content
+    assert "Friedman" in app.md_compare.content
+    assert len(app.pl_box.figure.data) == 2
+    assert len(app.pl_box.figure.data[0].y) == 3
+
+
+def test_optimization_job_progress_cancel_and_load(app):
+    optimize = pytest.importorskip("studio.optimize", reason="optimizers not built yet")
+    if not hasattr(optimize, "run_optimization"):
+        pytest.skip("studio.optimize has no run_optimization yet")
+
+    job = app.start_job("random", 3, 5)
+    wait_for(lambda: app.store.get_job(job).status in ("done", "failed"), 180, "the job to end")
+    j = app.store.get_job(job)
+    assert j.status == "done", j.error
+    assert j.progress == 1.0 and j.best_layout is not None and j.result["evaluations"] == 5
+    wait_for(lambda: "done" in app._job_rows[job]["md"].content, 10, "the job row")
+    assert app._job_rows[job]["bar"].value == 100.0
+    app.load_job_result(job)
+    assert app.wait_idle()
+    assert app.state.layout.cells == tuple(j.best_layout)
+    assert app.state.evaluation.mean == pytest.approx(j.best_effort, rel=1e-9)
+    # A long job can be cancelled and keeps its best-so-far.
+    long_job = app.start_job("random", 3, 4000)
+    wait_for(lambda: app.store.get_job(long_job).progress > 0, 120, "progress")
+    app.cancel_job(long_job)
+    wait_for(lambda: app.store.get_job(long_job).status == "cancelled", 60, "the cancel")
+    assert app.store.get_job(long_job).progress < 1.0
