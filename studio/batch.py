@@ -20,7 +20,7 @@ from .evaluation import get_user
 from .geometry import Layout
 from .scene import get_scene
 from .simulate import SimState, copy_state, initial_state, run_segment
-from .task import FAIL_PENALTY, Task, get_task
+from .task import FAIL_PENALTY, get_task
 from . import fatigue
 
 

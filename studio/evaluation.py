@@ -11,7 +11,7 @@ draws (paired comparisons).
 from __future__ import annotations
 
 import time
-from dataclasses import asdict, dataclass, replace
+from dataclasses import asdict, dataclass
 from typing import Callable
 
 import numpy as np
@@ -21,7 +21,7 @@ from .errors import StudioError
 from .geometry import CANVAS, Layout, LayoutError
 from .scene import Scene, get_scene
 from .simulate import Controller, Rollout, run_rollout
-from .task import CONTROL_DT, FAIL_PENALTY, Task, get_task
+from .task import FAIL_PENALTY, Task, get_task
 
 USERS = ("planner", "rl")
 EFFORT_MODELS = ("3cc-r", "ce")
@@ -117,27 +117,49 @@ class Evaluation:
         }
 
 
+def trial_value(rollout: Rollout, effort_model: str = "3cc-r") -> dict:
+    """What one trial contributes to an Evaluation (JSON-ready; the store keeps exactly this)."""
+    f = rollout_effort(rollout, effort_model)
+    return {
+        "user": rollout.user,
+        "buttons": [int(s.button) for s in rollout.segments],
+        "cells": [int(s.cell) for s in rollout.segments],
+        "efforts": [float(x) for x in f],         # F_i per transition, with failure penalty
+        "pressed": [bool(s.pressed) for s in rollout.segments],
+        "required": len(rollout.sequence),        # presses the task asked for
+        "completion_time": float(rollout.completion_time),
+    }
+
+
+def summarize_values(layout: Layout, task: Task, values: list[dict], seed: int,
+                     effort_model: str, wall_s: float) -> Evaluation:
+    """Reduce trial values (see ``trial_value``) of one layout to an Evaluation."""
+    n = len(layout)
+    per_trial, per_button, presses, required = [], np.zeros(n), 0, 0
+    for v in values:
+        f = np.asarray(v["efforts"], dtype=float)
+        per_trial.append(float(f.sum()))
+        for button, fi in zip(v["buttons"], f):
+            per_button[button] += fi
+        presses += sum(v["pressed"])
+        required += v["required"]
+    per_button /= len(values)
+    success = [len(v["pressed"]) == v["required"] and all(v["pressed"]) for v in values]
+    return Evaluation(
+        layout=layout.cells, user=values[0]["user"], task=task.name, trials=len(values),
+        seed=seed, effort_model=effort_model, per_trial=tuple(per_trial),
+        per_button=tuple(ButtonEffort(i, layout.cells[i], float(per_button[i])) for i in range(n)),
+        success_rate=float(np.mean(success)),
+        press_rate=presses / required,
+        completion_time_s=float(np.mean([v["completion_time"] for v in values])),
+        wall_s=wall_s)
+
+
 def summarize(layout: Layout, task: Task, rollouts: list[Rollout], seed: int,
               effort_model: str, wall_s: float) -> Evaluation:
     """Reduce rollouts of one layout to an Evaluation."""
-    n = len(layout)
-    per_trial, per_button, presses, required = [], np.zeros(n), 0, 0
-    for r in rollouts:
-        f = rollout_effort(r, effort_model)
-        per_trial.append(float(f.sum()))
-        for seg, fi in zip(r.segments, f):
-            per_button[seg.button] += fi
-        presses += sum(s.pressed for s in r.segments)
-        required += len(r.sequence)
-    per_button /= len(rollouts)
-    return Evaluation(
-        layout=layout.cells, user=rollouts[0].user, task=task.name, trials=len(rollouts),
-        seed=seed, effort_model=effort_model, per_trial=tuple(per_trial),
-        per_button=tuple(ButtonEffort(i, layout.cells[i], float(per_button[i])) for i in range(n)),
-        success_rate=float(np.mean([r.success for r in rollouts])),
-        press_rate=presses / required,
-        completion_time_s=float(np.mean([r.completion_time for r in rollouts])),
-        wall_s=wall_s)
+    return summarize_values(layout, task, [trial_value(r, effort_model) for r in rollouts],
+                            seed, effort_model, wall_s)
 
 
 def check_trials(trials: int) -> int:
@@ -146,20 +168,26 @@ def check_trials(trials: int) -> int:
     return int(trials)
 
 
-def evaluate(layout: Layout | str | tuple, task: str | Task = "three", user: str = "planner",
-             trials: int = 3, seed: int = 0, effort_model: str = "3cc-r",
-             scene: Scene | None = None) -> Evaluation:
-    """Run ``trials`` seeded trials of ``user`` on ``layout`` and summarize their effort."""
+def check_request(layout: Layout | str | tuple, task: str | Task, trials: int,
+                  effort_model: str) -> tuple[Layout, Task, int]:
+    """Validate an evaluation request; raises LayoutError naming the bad value."""
     task = get_task(task) if isinstance(task, str) else task
     if isinstance(layout, str):
         layout = Layout.parse(layout, task.n_buttons)
     elif not isinstance(layout, Layout):
         layout = Layout.of(layout)
     task.check(layout)
-    trials = check_trials(trials)
     if effort_model not in EFFORT_MODELS:
         raise LayoutError(f"unknown effort model {effort_model!r}; "
                           f"expected one of {', '.join(EFFORT_MODELS)}")
+    return layout, task, check_trials(trials)
+
+
+def evaluate(layout: Layout | str | tuple, task: str | Task = "three", user: str = "planner",
+             trials: int = 3, seed: int = 0, effort_model: str = "3cc-r",
+             scene: Scene | None = None) -> Evaluation:
+    """Run ``trials`` seeded trials of ``user`` on ``layout`` and summarize their effort."""
+    layout, task, trials = check_request(layout, task, trials, effort_model)
     scene = scene or get_scene()
     controller = get_user(user, scene)
     t0 = time.perf_counter()
