@@ -24,6 +24,8 @@ from .motion_env import MotionEnv
 from .motion_task import excitation_to_action
 from .planner import PlannerConfig, PlannerUser
 
+QUICK_S = 4.0   # a target counts as a success when pressed within 4 s (as in the cost map)
+
 
 class PlannerExpert:
     """The planner user (without motor noise) labelling the states of a ``MotionEnv``."""
@@ -60,6 +62,7 @@ class Batch:
     targets: int
     quick: int            # targets pressed within 4 s
     driver_policy: float  # fraction of steps the learner drove
+    reward: float         # mean env reward per step
 
 
 def collect(env: MotionEnv, steps: int, seed: int, beta: float = 1.0,
@@ -78,6 +81,7 @@ def collect(env: MotionEnv, steps: int, seed: int, beta: float = 1.0,
     obs, _ = env.reset(seed=int(rng.integers(2**31)))
     expert.reset()
     presses = targets = quick = driven = 0
+    reward = 0.0
     for k in range(steps):
         a_exp = expert.label()
         X[k], Y[k] = obs, a_exp
@@ -88,23 +92,28 @@ def collect(env: MotionEnv, steps: int, seed: int, beta: float = 1.0,
             driven += 1
         if noise > 0:
             a = a + noise * rng.standard_normal(a.shape)
-        obs, _, _, truncated, info = env.step(np.clip(a, -1, 1).astype(np.float32))
+        obs, r, _, truncated, info = env.step(np.clip(a, -1, 1).astype(np.float32))
+        reward += r
+        age = info["target_age_s"]
         if info["pressed"]:
             presses += 1
-            targets += 1
-            quick += info["target_age_s"] <= 4.0 + 1e-9
             expert.retarget()
-        if truncated:
+            if age <= QUICK_S + 1e-9:          # pressed in time
+                targets += 1
+                quick += 1
+        elif abs(age - QUICK_S) < 1e-9:       # 4 s passed without a press
             targets += 1
+        if truncated:
             obs, _ = env.reset(seed=int(rng.integers(2**31)))
             expert.reset()
         if progress and (k + 1) % 500 == 0:
             progress(k + 1)
-    return Batch(X, Y, presses, max(targets, 1), quick, driven / max(steps, 1))
+    return Batch(X, Y, presses, max(targets, 1), quick, driven / max(steps, 1),
+                 reward / max(steps, 1))
 
 
 def fit_actor(policy, X: np.ndarray, Y: np.ndarray, epochs: int, seed: int,
-              lr: float = 1e-3, batch_size: int = 512,
+              lr: float = 1e-3, batch_size: int = 256,
               log: Callable[[str], None] | None = None) -> float:
     """Fit an SB3 ActorCriticPolicy's action mean to Y by MSE; returns the final loss.
 
@@ -133,7 +142,7 @@ def fit_actor(policy, X: np.ndarray, Y: np.ndarray, epochs: int, seed: int,
             loss.backward()
             opt.step()
             sched.step()
-            total += float(loss) * len(idx)
+            total += float(loss.detach()) * len(idx)
         loss_avg = total / n
         if log:
             log(f"bc epoch {ep + 1}/{epochs}: mse {loss_avg:.4f}")
@@ -147,32 +156,34 @@ def actor_numpy(policy):
     return NumpyPolicy.from_state_dict(policy.state_dict())
 
 
-def dagger(policy, make_env: Callable[[], MotionEnv], rounds: int, steps_per_round: int,
-           seed: int, epochs: int = 15, betas: tuple[float, ...] | None = None,
-           noise: float = 0.1, log: Callable[[str], None] | None = None,
-           progress: Callable[[int], None] | None = None) -> dict:
-    """Behaviour cloning with data aggregation; returns statistics per round."""
-    betas = betas or tuple([1.0] + [max(0.0, 0.5 ** r) for r in range(1, rounds)])
+def dagger(policy, env: MotionEnv, round_steps: tuple[int, ...], betas: tuple[float, ...],
+           seed: int, epochs: int = 30, noise: float = 0.1,
+           on_round: Callable[[dict], None] | None = None,
+           progress: Callable[[int], None] | None = None) -> list[dict]:
+    """Behaviour cloning with data aggregation; returns one statistics row per round.
+
+    Round r collects ``round_steps[r]`` control steps with the learner driving with
+    probability 1 - ``betas[r]`` per step (round 0 should have beta 1: the planner
+    drives), adds them to the data set and refits the actor on all data so far.
+    """
     X_all, Y_all, stats = [], [], []
-    env = make_env()
     done = 0
     t0 = time.perf_counter()
-    for r in range(rounds):
-        driver = None if r == 0 else actor_numpy(policy).mean
-        b = collect(env, steps_per_round, seed=seed * 1000 + r, beta=betas[r], policy=driver,
-                    noise=noise, progress=(lambda k: progress(done + k)) if progress else None)
-        done += steps_per_round
+    for r, (n, beta) in enumerate(zip(round_steps, betas)):
+        driver = None if beta >= 1.0 else actor_numpy(policy).mean
+        offset = done
+        b = collect(env, n, seed=seed * 1000 + r, beta=beta, policy=driver, noise=noise,
+                    progress=(lambda k: progress(offset + k)) if progress else None)
+        done += n
         X_all.append(b.obs)
         Y_all.append(b.action)
-        X, Y = np.concatenate(X_all), np.concatenate(Y_all)
-        loss = fit_actor(policy, X, Y, epochs=epochs, seed=seed + r)
-        row = {"round": r, "beta": betas[r], "steps": done, "data": len(X),
-               "quick_press_rate": b.quick / b.targets, "presses": b.presses,
+        loss = fit_actor(policy, np.concatenate(X_all), np.concatenate(Y_all), epochs=epochs,
+                         seed=seed + r)
+        row = {"round": r, "beta": beta, "steps": done, "data": sum(len(x) for x in X_all),
+               "quick_press_rate": b.quick / b.targets, "reward_per_step": b.reward,
                "learner_fraction": b.driver_policy, "mse": loss,
                "wall_s": time.perf_counter() - t0}
         stats.append(row)
-        if log:
-            log(f"dagger round {r}: beta {betas[r]:.2f}, {done} steps, press<=4s "
-                f"{row['quick_press_rate']:.2f} (driver mix {b.driver_policy:.2f}), mse {loss:.4f}, "
-                f"{row['wall_s']:.0f} s")
-    return {"rounds": stats, "steps": done, "wall_s": time.perf_counter() - t0}
+        if on_round:
+            on_round(row)
+    return stats

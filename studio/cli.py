@@ -87,6 +87,9 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--resume", action="store_true")
     t.add_argument("--seed", type=_int, default=0)
     t.add_argument("--out", default=None, help="model directory (default models/)")
+    t.add_argument("--bc-steps", type=_int, default=None,
+                   help="behaviour-cloning control steps before PPO (0: no warm start)")
+    t.add_argument("--episode-s", type=float, default=None, help="fine-tuning episode length (s)")
 
     b = sub.add_parser("bench", help="speed as ratios against raw MuJoCo stepping")
     b.add_argument("--repeats", type=_positive_int, default=5)

@@ -82,7 +82,8 @@ class MotionEnv(gym.Env):
         self.episode_steps = int(round(episode_s / CONTROL_DT))
         self.sequence = bool(sequence)
         self.sequence_length = int(sequence_length) if sequence else 1
-        self.cell_weights = None if cell_weights is None else np.asarray(cell_weights, float)
+        self.cell_weights = None
+        self.set_cell_weights(cell_weights)
         self.observation_space = spaces.Box(-OBS_LIMIT, OBS_LIMIT, (OBS_SIZE,), np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, (N_MUSCLES,), np.float32)
         self.data = self.scene.make_data()
@@ -96,6 +97,19 @@ class MotionEnv(gym.Env):
         self.presses = 0
 
     # -- targets -----------------------------------------------------------------------
+    def set_cell_weights(self, weights) -> None:
+        """Relative probability of each of the 18 cells for new targets (None: uniform).
+
+        A curriculum hook: training can show the cells the policy still misses more often.
+        """
+        if weights is None:
+            self.cell_weights = None
+            return
+        w = np.asarray(weights, dtype=float)
+        if w.shape != (CANVAS.n_cells,) or np.any(w < 0) or w.sum() <= 0:
+            raise ValueError(f"cell weights must be 18 non-negative numbers, got {weights!r}")
+        self.cell_weights = w
+
     def _draw_cells(self, avoid: int | None) -> tuple[int, ...]:
         n = CANVAS.n_cells
         p = np.ones(n) if self.cell_weights is None else self.cell_weights.copy()

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -22,7 +23,9 @@ from .motion_task import (OBS_SIZE, MotionTask, action_to_excitation, obs_layout
                           rest_activation)
 from .scene import Scene
 
-MODELS_DIR = Path(__file__).resolve().parent.parent / "models"
+# The shipped policy lives in the repository's models/; FATIGUE_STUDIO_MODELS points elsewhere.
+MODELS_DIR = Path(os.environ.get("FATIGUE_STUDIO_MODELS")
+                  or Path(__file__).resolve().parent.parent / "models")
 POLICY_FILE = "motion_policy.zip"
 CARD_FILE = "motion_policy.json"
 TRAIN_COMMAND = "python -m studio train-motion"

@@ -1,36 +1,499 @@
-"""Training of the RL motion agent: behaviour-cloning warm start, then PPO fine-tuning.
+"""Training of the RL motion agent: a behaviour-cloning warm start, then PPO fine-tuning.
 
-(placeholder header; the full module follows)
+``python -m studio train-motion [--steps N] [--bc-steps M] [--resume] [--seed S] [--out DIR]``
+
+The method (appendix A.2) trained PPO for 1e8 steps with 10 workers on a GPU. On
+one CPU core this setup runs at about 500 control steps/s (``rl_training_throughput``),
+so 1e8 steps would take two days. What this module does instead, and why:
+
+1. **Warm start by behaviour cloning** (``studio.bc``): the planner user (IK,
+   minimum-jerk path, inverse dynamics, static optimization; no training) labels
+   every state that the env visits with its excitations; round 0 lets the planner
+   drive, later rounds let the cloned policy drive (DAgger), and after each round
+   the policy's tanh mean is fit to all labels by least squares.
+2. **PPO fine-tuning** of that policy on the method's reward (+5 per press,
+   exp(-d) - 1, -0.01 C_eff). Changes from appendix A.2, each for the CPU budget:
+   one env in a DummyVecEnv on one thread instead of 10 workers; n_steps 4000 and
+   batch 1000 as in the table, 5 epochs per update; learning rate linear
+   5e-5 -> 1e-7 as in the table (small, so the cloned behaviour is refined rather
+   than overwritten); target KL 1.0 as in the table; a small initial policy std
+   (log std -2) for the same reason; a critic warm-up (the first
+   ``CRITIC_WARMUP`` steps train only the value net, at 3e-4, so the first policy
+   updates do not follow the advantages of an untrained critic); and 8 s episodes
+   instead of 60 s (a curriculum towards the evaluation's case: every episode
+   starts from rest with fresh muscles, then chains presses with fatigue carried
+   through). ``--episode-s 60`` restores the method's episode length.
+
+The policy is SB3's Gaussian actor-critic with 2 x 256 LeakyReLU layers (separate
+actor and critic) and a tanh on the action mean; SB3 clips the Gaussian sample to
+[-1, 1] and the env maps it to excitations (a + 1) / 2.
+
+Outputs in ``--out`` (default ``models/``): ``motion_policy.zip`` (the best policy by
+the cost-map criterion), its card ``motion_policy.json``, ``learning_curve.csv`` and
+``learning_curve.png``, and ``checkpoints/`` (the last PPO state, which ``--resume``
+continues, and the best one).
 """
 
 from __future__ import annotations
 
+import csv
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
 import torch
 from stable_baselines3 import PPO
+from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.policies import ActorCriticPolicy
+from stable_baselines3.common.utils import LinearSchedule
+from stable_baselines3.common.vec_env import DummyVecEnv
 from torch import nn
+
+from .errors import StudioError
+from .motion_env import MotionEnv
+from .motion_task import obs_layout_json
+from .rl_user import CARD_FILE, MODELS_DIR, POLICY_FILE, NumpyPolicy, RLUser, file_hash
+
+# -- the policy ----------------------------------------------------------------------------
 
 
 class TanhMeanPolicy(ActorCriticPolicy):
     """SB3's Gaussian actor-critic with a tanh on the action mean (appendix A.2's 'Tanh').
 
     The mean lies in (-1, 1); the Gaussian sample is clipped to [-1, 1] by SB3 before
-    it reaches the env (and the env clips again), and the excitation is (a + 1) / 2.
-    The log-probability is that of the unclipped Gaussian, as in SB3's PPO.
+    it reaches the env (which clips again) and the excitation is (a + 1) / 2. The
+    log-probability is that of the unclipped Gaussian, as in SB3's PPO.
     """
 
     def _build(self, lr_schedule) -> None:
         super()._build(lr_schedule)
+        # The optimizer already holds the Linear's parameters; wrapping keeps them.
         self.action_net = nn.Sequential(self.action_net, nn.Tanh())
 
 
 POLICY_KWARGS = dict(net_arch=dict(pi=[256, 256], vf=[256, 256]), activation_fn=nn.LeakyReLU)
+PPO_KWARGS = dict(n_steps=4000, batch_size=1000, n_epochs=5, gamma=0.99, gae_lambda=0.95,
+                  clip_range=0.2, target_kl=1.0, ent_coef=0.0, vf_coef=0.5, max_grad_norm=0.5)
+LR_START, LR_END = 5e-5, 1e-7            # appendix A.2
+CRITIC_LR = 3e-4
+CRITIC_WARMUP = 16_000                    # control steps with the actor frozen
+LOG_STD_WARM = -2.0                       # initial log std after behaviour cloning
+LOG_STD_COLD = 0.0                        # SB3's default, for a run without warm start
+LR_COLD = 3e-4                            # SB3's default, for a run without warm start
+FINETUNE_EPISODE_S = 8.0
+DEFAULT_PPO_STEPS = 400_000
+DEFAULT_BC_STEPS = 100_000
+BC_SPLIT = (0.6, 0.4)                     # share of the BC steps per DAgger round
+BC_BETAS = (1.0, 0.5)                     # probability that the planner drives, per round
+CURRICULUM_GAIN = 4.0                     # cell weight = 1 + gain * (1 - its last eval success)
+BC_EPOCHS = 30
+EVAL_EVERY = 20_000                       # PPO steps between cost-map evaluations
+EVAL_TRIALS = 2                           # trials per cell in those evaluations
+FINAL_TRIALS = 3
+EVAL_SEED = 10_000                        # training evaluations use seeds apart from the CLI's
+COMPETENT = 0.95                          # cost-map success that counts as competent
+CSV_FIELDS = ("phase", "steps", "wall_s", "success_rate", "mean_reward", "eval_success")
 
 
-def make_model(env, seed: int, log_std_init: float = -1.6, **ppo_kwargs) -> PPO:
+def make_model(env, seed: int, log_std_init: float = LOG_STD_WARM,
+               learning_rate=LR_START, **overrides) -> PPO:
     torch.set_num_threads(1)
-    kw = dict(n_steps=4000, batch_size=1000, n_epochs=5, learning_rate=5e-5, gamma=0.99,
-              gae_lambda=0.95, clip_range=0.2, target_kl=None, verbose=0, device="cpu")
-    kw.update(ppo_kwargs)
-    return PPO(TanhMeanPolicy, env, seed=seed,
-               policy_kwargs=dict(POLICY_KWARGS, log_std_init=log_std_init), **kw)
+    kw = dict(PPO_KWARGS)
+    kw.update(overrides)
+    return PPO(TanhMeanPolicy, env, seed=seed, learning_rate=learning_rate, verbose=0,
+               device="cpu", policy_kwargs=dict(POLICY_KWARGS, log_std_init=log_std_init), **kw)
+
+
+def make_vec_env(episode_s: float, seed: int) -> DummyVecEnv:
+    venv = DummyVecEnv([lambda: MotionEnv(episode_s=episode_s)])
+    venv.seed(seed)
+    return venv
+
+
+# -- evaluation ------------------------------------------------------------------------------
+
+
+def cell_success(policy: NumpyPolicy, trials: int, seed: int, scene=None) -> list[float]:
+    """Per-cell success of one press from rest within 4 s (the cost map's criterion).
+
+    Runs the core's forward simulation with an RLUser over ``policy``, sampling
+    actions with the seeded generator of each segment, exactly as ``costmap`` does.
+    """
+    from .evaluation import SINGLE
+    from .geometry import CANVAS, Layout
+    from .scene import get_scene
+    from .simulate import run_rollout
+
+    scene = scene or get_scene()
+    user = RLUser(scene, policy, {}, "training")
+    return [float(np.mean([run_rollout(scene, user, Layout((c,)), SINGLE, seed + k).success
+                           for k in range(trials)])) for c in range(CANVAS.n_cells)]
+
+
+def actor_of(model: PPO) -> NumpyPolicy:
+    return NumpyPolicy.from_state_dict(model.policy.state_dict())
+
+
+# -- bookkeeping -----------------------------------------------------------------------------
+
+
+class Run:
+    """Paths, the learning-curve CSV and the resumable progress of one training run."""
+
+    def __init__(self, out: Path):
+        self.out = out
+        self.ckpt_dir = out / "checkpoints"
+        self.csv = out / "learning_curve.csv"
+        self.state_file = self.ckpt_dir / "state.json"
+        self.last = self.ckpt_dir / "motion_ppo_last.zip"
+        self.best = self.ckpt_dir / "motion_ppo_best.zip"
+        self.state: dict = {}
+        self._t0 = time.perf_counter()
+        self._wall0 = 0.0
+
+    def start(self, resume: bool, config: dict) -> None:
+        self.ckpt_dir.mkdir(parents=True, exist_ok=True)
+        if resume:
+            if not self.state_file.is_file() or not self.last.is_file():
+                raise StudioError(f"nothing to resume in {self.out}: no checkpoint "
+                                  f"{self.last}; run `python -m studio train-motion` without --resume")
+            self.state = json.loads(self.state_file.read_text())
+            self._wall0 = float(self.state["wall_s"])
+            self._t0 = time.perf_counter()
+            return
+        self.state = {"config": config, "phase": "bc", "bc_steps": 0, "bc_wall_s": 0.0,
+                      "ppo_steps": 0, "wall_s": 0.0, "best_eval": -1.0, "best_steps": None,
+                      "competence": None, "bc_rounds": []}
+        with self.csv.open("w", newline="") as f:
+            csv.writer(f).writerow(CSV_FIELDS)
+
+    @property
+    def wall(self) -> float:
+        return self._wall0 + time.perf_counter() - self._t0
+
+    def row(self, phase: str, steps: int, success: float, reward: float,
+            eval_success: float | None) -> None:
+        with self.csv.open("a", newline="") as f:
+            csv.writer(f).writerow([phase, steps, f"{self.wall:.1f}", f"{success:.4f}",
+                                    f"{reward:.4f}",
+                                    "" if eval_success is None else f"{eval_success:.4f}"])
+        if eval_success is not None and eval_success >= COMPETENT and not self.state["competence"]:
+            self.state["competence"] = {"steps": steps, "wall_s": round(self.wall, 1),
+                                        "phase": phase, "eval_success": eval_success}
+
+    def save_state(self) -> None:
+        self.state["wall_s"] = self.wall
+        self.state_file.write_text(json.dumps(self.state, indent=1))
+
+    def consider_best(self, model: PPO, eval_success: float, steps: int) -> None:
+        """Keep the policy with the highest cost-map success (a later one wins ties)."""
+        if eval_success >= self.state["best_eval"]:
+            model.save(self.best)
+            self.state["best_eval"], self.state["best_steps"] = eval_success, steps
+
+
+class TrainMonitor(BaseCallback):
+    """Progress bar, learning-curve rows, evaluations and checkpoints during PPO."""
+
+    def __init__(self, run: Run, bar, total: int, eval_every: int, eval_trials: int,
+                 critic_only: bool):
+        super().__init__()
+        self.run, self.bar, self.total = run, bar, total
+        self.eval_every, self.eval_trials = eval_every, eval_trials
+        self.critic_only = critic_only
+        self._reset_counts()
+        self._tick = time.perf_counter()
+        self._tick_steps = 0
+        self._rate = 0.0
+        self._recent = float("nan")
+
+    def _reset_counts(self) -> None:
+        self.targets = self.quick = 0
+        self.reward = 0.0
+        self.steps = 0
+
+    def _steps_done(self) -> int:
+        return self.run.state["bc_steps"] + self.num_timesteps
+
+    def _on_step(self) -> bool:
+        for info, r in zip(self.locals["infos"], self.locals["rewards"]):
+            age = info["target_age_s"]
+            if info["pressed"]:
+                if age <= 4.0 + 1e-9:
+                    self.targets += 1
+                    self.quick += 1
+            elif abs(age - 4.0) < 1e-9:
+                self.targets += 1
+            self.reward += float(r)
+            self.steps += 1
+        if self.num_timesteps % 200 == 0:
+            now = time.perf_counter()
+            if now - self._tick > 2.0:
+                self._rate = (self.num_timesteps - self._tick_steps) / (now - self._tick)
+                self._tick, self._tick_steps = now, self.num_timesteps
+            self.bar.update_to(self.num_timesteps, self.total, steps_s=f"{self._rate:.0f}",
+                               success=f"{self._recent:.2f}")
+        return True
+
+    def _on_rollout_end(self) -> None:
+        st = self.run.state
+        success = self.quick / self.targets if self.targets else float("nan")
+        self._recent = success
+        reward = self.reward / max(self.steps, 1)
+        st["ppo_steps"] = self.num_timesteps
+        ev = None
+        due = (self.num_timesteps // self.eval_every
+               > (self.num_timesteps - self.steps) // self.eval_every)
+        if due or self.num_timesteps >= self.total:
+            cells = cell_success(actor_of(self.model), self.eval_trials,
+                                 EVAL_SEED + self.num_timesteps)
+            ev = float(np.mean(cells))
+            if not self.critic_only:
+                self.run.consider_best(self.model, ev, self._steps_done())
+            set_curriculum(self.model, self.run, cells)
+        self.run.row("ppo-critic" if self.critic_only else "ppo", self._steps_done(), success,
+                     reward, ev)
+        self.model.save(self.run.last)
+        self.run.save_state()
+        self._reset_counts()
+
+
+# -- the command -----------------------------------------------------------------------------
+
+
+def _log(msg: str) -> None:
+    sys.stderr.write(msg.rstrip() + "\n")
+    sys.stderr.flush()
+
+
+def _bc_stage(run: Run, model: PPO, bc_steps: int, seed: int, episode_s: float, bar_cls) -> None:
+    from .bc import dagger
+
+    rounds = [max(1, int(round(bc_steps * f))) for f in BC_SPLIT]
+    env = MotionEnv(episode_s=12.0)
+    with bar_cls("behaviour cloning", total=sum(rounds), unit="step") as bar:
+        t0 = time.perf_counter()
+
+        def on_round(row: dict) -> None:
+            cells = cell_success(actor_of(model), EVAL_TRIALS, EVAL_SEED)
+            ev = float(np.mean(cells))
+            row["eval_success"], row["eval_cells"] = ev, cells
+            run.state["bc_rounds"].append(row)
+            run.state["bc_steps"] = row["steps"]
+            run.row("bc", row["steps"], row["quick_press_rate"], row["reward_per_step"], ev)
+            _log(f"behaviour cloning round {row['round']}: {row['steps']} steps, planner drives "
+                 f"{1 - row['learner_fraction']:.0%}, press<=4 s {row['quick_press_rate']:.2f}, "
+                 f"mse {row['mse']:.4f}, cost-map success {ev:.2f}, {run.wall:.0f} s")
+
+        def progress(k: int) -> None:
+            el = time.perf_counter() - t0
+            bar.update_to(k, sum(rounds), steps_s=f"{k / max(el, 1e-9):.0f}")
+
+        dagger(model.policy, env, tuple(rounds), BC_BETAS, seed=seed, epochs=BC_EPOCHS,
+               on_round=on_round, progress=progress)
+    run.state["bc_wall_s"] = run.wall
+    run.consider_best(model, run.state["bc_rounds"][-1]["eval_success"], run.state["bc_steps"])
+    run.state["phase"] = "ppo"
+    model.save(run.last)
+    run.save_state()
+
+
+def set_curriculum(model: PPO, run: Run, cells: list[float] | None) -> None:
+    """Show the cells that the last evaluation missed more often (remembered for --resume)."""
+    if cells is not None:
+        run.state["cell_weights"] = [1.0 + CURRICULUM_GAIN * (1.0 - s) for s in cells]
+    w = run.state.get("cell_weights")
+    if w is not None:
+        model.get_env().env_method("set_cell_weights", w)
+
+
+def _set_actor_trainable(model: PPO, flag: bool) -> None:
+    for p in (list(model.policy.mlp_extractor.policy_net.parameters())
+              + list(model.policy.action_net.parameters()) + [model.policy.log_std]):
+        p.requires_grad_(flag)
+
+
+def _ppo_stage(run: Run, model: PPO, ppo_steps: int, warm: bool, bar_cls) -> PPO:
+    st = run.state
+    first = warm and st["bc_rounds"] and "cell_weights" not in st
+    set_curriculum(model, run, st["bc_rounds"][-1].get("eval_cells") if first else None)
+    with bar_cls("PPO fine-tuning" if warm else "PPO", total=ppo_steps, unit="step") as bar:
+        if warm and model.num_timesteps < CRITIC_WARMUP and ppo_steps > CRITIC_WARMUP:
+            model.learning_rate = CRITIC_LR
+            model._setup_lr_schedule()
+            _set_actor_trainable(model, False)
+            cb = TrainMonitor(run, bar, ppo_steps, EVAL_EVERY, EVAL_TRIALS, critic_only=True)
+            model.learn(CRITIC_WARMUP - model.num_timesteps, callback=cb,
+                        reset_num_timesteps=False)
+            _set_actor_trainable(model, True)
+        model.learning_rate = (LinearSchedule(LR_START, LR_END, 1.0) if warm
+                               else LinearSchedule(LR_COLD, LR_END, 1.0))
+        model._setup_lr_schedule()
+        remaining = ppo_steps - model.num_timesteps
+        if remaining > 0:
+            cb = TrainMonitor(run, bar, ppo_steps, EVAL_EVERY, EVAL_TRIALS, critic_only=False)
+            model.learn(remaining, callback=cb, reset_num_timesteps=False)
+    st["phase"] = "done"
+    run.save_state()
+    return model
+
+
+def _learning_curve_png(csv_path: Path, png_path: Path) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rows = list(csv.DictReader(csv_path.open()))
+    if not rows:
+        return
+    fig, ax = plt.subplots(1, 2, figsize=(10, 3.6), dpi=110)
+    for phase, style in (("bc", "o-"), ("ppo-critic", "-"), ("ppo", "-")):
+        rs = [r for r in rows if r["phase"] == phase]
+        if not rs:
+            continue
+        x = [int(r["steps"]) / 1e3 for r in rs]
+        ax[0].plot(x, [float(r["success_rate"]) for r in rs], style, ms=4, lw=1,
+                   label=f"{phase}: training targets")
+        ev = [(int(r["steps"]) / 1e3, float(r["eval_success"])) for r in rs if r["eval_success"]]
+        if ev:
+            ax[0].plot(*zip(*ev), "s--", ms=4, lw=1, label=f"{phase}: cost map (18 cells)")
+        ax[1].plot(x, [float(r["mean_reward"]) for r in rs], style, ms=4, lw=1, label=phase)
+    ax[0].axhline(COMPETENT, color="grey", lw=0.8, ls=":")
+    ax[0].set(xlabel="control steps (thousands, BC data + PPO)", ylabel="press within 4 s",
+              ylim=(-0.02, 1.02), title="success")
+    ax[1].set(xlabel="control steps (thousands, BC data + PPO)", ylabel="reward per step",
+              title="mean reward")
+    ax[0].legend(fontsize=7)
+    ax[1].legend(fontsize=7)
+    wall = float(rows[-1]["wall_s"])
+    fig.suptitle(f"Motion agent training ({wall / 60:.1f} min wall on one CPU core)", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(png_path)
+    plt.close(fig)
+
+
+def _write_card(run: Run, seed: int, final_trials: int) -> dict:
+    from .scene import get_scene
+    import gymnasium
+    import mujoco
+    import stable_baselines3
+
+    scene = get_scene()
+    policy_path = run.out / POLICY_FILE
+    best = run.best if run.best.is_file() else run.last
+    model = PPO.load(best, device="cpu")
+    model.save(policy_path)
+    per_cell = cell_success(actor_of(model), final_trials, seed=0, scene=scene)
+    st = run.state
+    card = {
+        "name": "motion_policy",
+        "scene_hash": scene.hash,
+        "seed": seed,
+        "training_steps": {"bc": st["bc_steps"], "ppo": st["ppo_steps"],
+                           "total": st["bc_steps"] + st["ppo_steps"],
+                           "shipped_at": st["best_steps"]},
+        "wall_s": {"bc": round(st["bc_wall_s"], 1), "total": round(st["wall_s"], 1)},
+        "competence": st["competence"],
+        "competence_definition": f"cost-map success >= {COMPETENT} ({EVAL_TRIALS} stochastic "
+                                 "trials per cell, press within 4 s from rest)",
+        "per_cell_success": per_cell,
+        "per_cell_success_trials": final_trials,
+        "mean_success": float(np.mean(per_cell)),
+        "observation_layout": obs_layout_json(),
+        "policy": {"class": "TanhMeanPolicy (SB3 ActorCriticPolicy, tanh mean)",
+                   "net_arch": {"pi": [256, 256], "vf": [256, 256]}, "activation": "LeakyReLU",
+                   "log_std_mean": float(model.policy.log_std.detach().mean())},
+        "ppo": {**PPO_KWARGS, "lr": [LR_START, LR_END], "critic_warmup": CRITIC_WARMUP,
+                "n_envs": 1, "episode_s": st["config"]["episode_s"]},
+        "bc": {"rounds": st["bc_rounds"], "betas": list(BC_BETAS), "epochs": BC_EPOCHS},
+        "policy_sha": file_hash(policy_path),
+        "versions": {"mujoco": mujoco.__version__, "stable_baselines3": stable_baselines3.__version__,
+                     "torch": torch.__version__, "gymnasium": gymnasium.__version__},
+        "command": st["config"]["command"],
+    }
+    (run.out / CARD_FILE).write_text(json.dumps(card, indent=1))
+    return card
+
+
+def train(out: str | Path | None = None, ppo_steps: int = DEFAULT_PPO_STEPS,
+          bc_steps: int = DEFAULT_BC_STEPS, seed: int = 0, resume: bool = False,
+          episode_s: float = FINETUNE_EPISODE_S, final_trials: int = FINAL_TRIALS,
+          command: str = "") -> dict:
+    """The whole pipeline; returns the policy card."""
+    from .progress import Progress
+
+    torch.set_num_threads(1)
+    out = Path(out) if out is not None else MODELS_DIR
+    out.mkdir(parents=True, exist_ok=True)
+    run = Run(out)
+    config = {"ppo_steps": ppo_steps, "bc_steps": bc_steps, "seed": seed,
+              "episode_s": episode_s, "command": command}
+    run.start(resume, config)
+    cfg = run.state["config"]
+    if resume:
+        cfg["ppo_steps"] = max(ppo_steps, cfg["ppo_steps"]) if ppo_steps else cfg["ppo_steps"]
+        seed, episode_s, bc_steps = cfg["seed"], cfg["episode_s"], cfg["bc_steps"]
+        ppo_steps = cfg["ppo_steps"]
+    warm = bc_steps > 0
+    venv = make_vec_env(episode_s, seed)
+    if resume and run.state["phase"] != "bc":
+        model = PPO.load(run.last, env=venv, device="cpu")
+        _log(f"resuming from {run.last} at {model.num_timesteps} PPO steps")
+        if model.num_timesteps < ppo_steps:
+            run.state["phase"] = "ppo"
+    else:
+        small = {} if ppo_steps >= PPO_KWARGS["n_steps"] else {
+            "n_steps": max(ppo_steps, 2), "batch_size": max(ppo_steps, 2)}  # tiny smoke runs
+        model = make_model(venv, seed, log_std_init=LOG_STD_WARM if warm else LOG_STD_COLD,
+                           learning_rate=LR_START if warm else LR_COLD, **small)
+        if warm:
+            _bc_stage(run, model, bc_steps, seed, episode_s, Progress)
+        else:
+            run.state["phase"] = "ppo"
+    if run.state["phase"] == "ppo":
+        model = _ppo_stage(run, model, ppo_steps, warm, Progress)
+    _learning_curve_png(run.csv, out / "learning_curve.png")
+    card = _write_card(run, seed, final_trials)
+    _log(f"trained: {card['training_steps']['total']} steps in {card['wall_s']['total']:.0f} s; "
+         f"cost-map success {card['mean_success']:.2f} (worst cell "
+         f"{min(card['per_cell_success']):.2f}); policy {out / POLICY_FILE}")
+    return card
+
+
+def cli_train(args) -> None:
+    steps = args.steps if args.steps is not None else (None if args.resume else DEFAULT_PPO_STEPS)
+    bc = getattr(args, "bc_steps", None)
+    bc = DEFAULT_BC_STEPS if bc is None else bc
+    if bc < 0:
+        raise StudioError(f"--bc-steps {bc} is negative; expected 0 (no warm start) or more")
+    episode_s = getattr(args, "episode_s", None) or FINETUNE_EPISODE_S
+    if episode_s <= 0:
+        raise StudioError(f"--episode-s {episode_s} is not positive")
+    command = "python -m studio train-motion " + " ".join(sys.argv[2:]) if len(sys.argv) > 1 else ""
+    card = train(out=args.out, ppo_steps=steps or 0, bc_steps=bc, seed=args.seed,
+                 resume=args.resume, episode_s=episode_s, command=command.strip(),
+                 final_trials=getattr(args, "final_trials", None) or FINAL_TRIALS)
+    sys.stdout.write(json.dumps({"policy": str(Path(args.out or MODELS_DIR) / POLICY_FILE),
+                                 "mean_success": card["mean_success"],
+                                 "training_steps": card["training_steps"],
+                                 "wall_s": card["wall_s"]}) + "\n")
+
+
+# -- bench -------------------------------------------------------------------------------------
+
+
+def rl_training_throughput(seconds: float = 10) -> float:
+    """PPO control steps per second with this training setup (rollouts plus updates).
+
+    A fresh model on the fine-tuning env, one thread, whole PPO iterations
+    (n_steps = 4000 then 5 epochs of updates) until ``seconds`` have passed (at least one).
+    """
+    torch.set_num_threads(1)
+    model = make_model(make_vec_env(FINETUNE_EPISODE_S, 0), 0)
+    t0 = time.perf_counter()
+    model.learn(PPO_KWARGS["n_steps"])
+    while time.perf_counter() - t0 < seconds:
+        model.learn(PPO_KWARGS["n_steps"], reset_num_timesteps=False)
+    return model.num_timesteps / (time.perf_counter() - t0)

@@ -1,0 +1,127 @@
+"""The RL user: the shipped policy loads and presses; a missing or stale policy is one clear line."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from studio.evaluation import UserError, costmap, evaluate, get_user
+from studio.rl_user import CARD_FILE, POLICY_FILE, file_hash, load_rl_user
+from studio.scene import get_scene
+
+SHIPPED = Path(__file__).resolve().parent.parent / "models"
+needs_policy = pytest.mark.skipif(not (SHIPPED / POLICY_FILE).is_file(),
+                                  reason="no shipped policy in models/")
+
+
+def _cli(*args, env=None):
+    return subprocess.run([sys.executable, "-m", "studio", *args], capture_output=True, text=True,
+                          env={**os.environ, **(env or {})}, timeout=300)
+
+
+@needs_policy
+def test_shipped_policy_loads_with_its_card():
+    scene = get_scene()
+    user = load_rl_user(scene)
+    assert user.name == "rl"
+    assert user.cache_id == file_hash(SHIPPED / POLICY_FILE)
+    card = json.loads((SHIPPED / CARD_FILE).read_text())
+    assert card["scene_hash"] == scene.hash
+    assert len(card["per_cell_success"]) == 18
+    assert card["training_steps"]["total"] > 0 and card["wall_s"]["total"] > 0
+    assert card["observation_layout"]["size"] == 52
+
+
+@needs_policy
+def test_numpy_actor_matches_the_torch_policy():
+    import torch
+    from stable_baselines3 import PPO
+
+    model = PPO.load(SHIPPED / POLICY_FILE, device="cpu")
+    user = load_rl_user(get_scene())
+    obs = np.random.default_rng(0).uniform(-2, 2, (16, 52)).astype(np.float32)
+    with torch.no_grad():
+        dist = model.policy.get_distribution(torch.as_tensor(obs))
+        mean = dist.distribution.mean.numpy()
+        std = dist.distribution.stddev.numpy()
+    np.testing.assert_allclose(user.policy.mean(obs), mean, atol=1e-5)
+    np.testing.assert_allclose(np.broadcast_to(user.policy.std, std.shape), std, rtol=1e-5)
+
+
+@needs_policy
+def test_rl_user_presses_seeded_and_stochastic():
+    a = evaluate("8,9,10", user="rl", trials=3, seed=0)
+    b = evaluate("8,9,10", user="rl", trials=3, seed=0)
+    assert a.per_trial == b.per_trial                  # same seed, same numbers
+    assert len(set(a.per_trial)) > 1                   # trials differ (sampled actions)
+    assert a.press_rate >= 0.8
+
+
+@needs_policy
+def test_rl_costmap_presses_most_cells():
+    cells = costmap("rl", trials=1, seed=0)
+    assert np.mean([c.success_rate for c in cells]) >= 0.8
+
+
+def test_missing_policy_is_a_user_error_naming_the_command(tmp_path):
+    with pytest.raises(UserError, match="train-motion") as exc:
+        load_rl_user(get_scene(), models_dir=tmp_path)
+    assert "\n" not in str(exc.value)
+
+
+@needs_policy
+def test_stale_scene_hash_is_a_user_error(tmp_path):
+    shutil.copy(SHIPPED / POLICY_FILE, tmp_path / POLICY_FILE)
+    card = json.loads((SHIPPED / CARD_FILE).read_text())
+    card["scene_hash"] = "0000000000000000"
+    (tmp_path / CARD_FILE).write_text(json.dumps(card))
+    with pytest.raises(UserError, match="train-motion") as exc:
+        load_rl_user(get_scene(), models_dir=tmp_path)
+    assert "0000000000000000" in str(exc.value) and get_scene().hash in str(exc.value)
+
+
+@pytest.mark.parametrize("broken", ["missing", "stale"])
+def test_cli_exits_2_with_one_line(tmp_path, broken):
+    if broken == "stale":
+        if not (SHIPPED / POLICY_FILE).is_file():
+            pytest.skip("no shipped policy")
+        shutil.copy(SHIPPED / POLICY_FILE, tmp_path / POLICY_FILE)
+        card = json.loads((SHIPPED / CARD_FILE).read_text())
+        card["scene_hash"] = "ffffffffffffffff"
+        (tmp_path / CARD_FILE).write_text(json.dumps(card))
+    r = _cli("evaluate", "--layout", "8,9,10", "--user", "rl", "--json",
+             env={"FATIGUE_STUDIO_MODELS": str(tmp_path)})
+    assert r.returncode == 2
+    assert r.stdout == ""
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and "train-motion" in lines[0], r.stderr
+
+
+def test_torch_is_not_imported_by_the_planner_paths():
+    code = ("import sys, studio.evaluation, studio.motion_env, studio.rl_user, studio.cli;"
+            "from studio.evaluation import get_user; get_user('planner');"
+            "print('torch' in sys.modules)")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert r.stdout.strip() == "False", r.stderr
+
+
+def test_get_user_rl_error_does_not_cache(tmp_path, monkeypatch):
+    import studio.rl_user as rl
+    monkeypatch.setattr(rl, "MODELS_DIR", tmp_path)
+    from studio import evaluation
+    key = ("rl", get_scene().hash)
+    saved = evaluation._USERS.pop(key, None)
+    try:
+        with pytest.raises(UserError):
+            get_user("rl")
+        assert key not in evaluation._USERS
+    finally:
+        if saved is not None:
+            evaluation._USERS[key] = saved
