@@ -4,6 +4,8 @@ Bone meshes (visual mesh geoms, group 0) are merged per body into one mesh in th
 body's frame, so posing the skeleton is one (position, quaternion) per body read from
 ``mj_kinematics``. The controller's capsules become one mesh on the controller body.
 Muscles are drawn along their tendon paths (``wrap_xpos`` after ``mj_tendon``).
+The bone meshes are simplified by vertex clustering (``DETAIL_M``, 2 mm cells:
+158k triangles become about 46k), which keeps software-rendered browsers responsive.
 Pure numpy + MuJoCo: no viser here, so the bench and tests use it directly.
 """
 
@@ -19,6 +21,21 @@ from ..scene import MUSCLES, Scene
 BONE_COLOR = (232, 226, 210)
 CONTROLLER_COLOR = (40, 40, 48)
 CONTROLLER_NOSE_COLOR = (230, 128, 25)
+DETAIL_M = 0.002
+
+
+def simplify(vertices: np.ndarray, faces: np.ndarray, cell: float) -> tuple[np.ndarray, np.ndarray]:
+    """Vertex clustering: merge the vertices in each ``cell``-sized cube, drop flat faces."""
+    q = np.floor(vertices / cell).astype(np.int64)
+    _, inv, counts = np.unique(q, axis=0, return_inverse=True, return_counts=True)
+    inv = inv.reshape(-1)
+    merged = np.zeros((len(counts), 3))
+    np.add.at(merged, inv, vertices)
+    merged /= counts[:, None]
+    f = inv[faces]
+    f = f[(f[:, 0] != f[:, 1]) & (f[:, 1] != f[:, 2]) & (f[:, 0] != f[:, 2])]
+    _, first = np.unique(np.sort(f, axis=1), axis=0, return_index=True)
+    return merged, f[np.sort(first)]
 
 
 @dataclass(frozen=True)
@@ -75,7 +92,7 @@ def _capsule(p0: np.ndarray, p1: np.ndarray, radius: float, sections: int = 12,
 class ArmDrawing:
     """Meshes per body and tendon paths for one Scene."""
 
-    def __init__(self, scene: Scene):
+    def __init__(self, scene: Scene, detail_m: float | None = DETAIL_M):
         self.scene = scene
         m = scene.model
         per_body: dict[int, tuple[list, list]] = {}
@@ -97,8 +114,11 @@ class ArmDrawing:
             fs.append(f + base)
         self.bodies: list[BodyMesh] = []
         for b, (vs, fs) in sorted(per_body.items()):
-            self.bodies.append(BodyMesh(b, m.body(b).name, np.concatenate(vs).astype(np.float32),
-                                        np.concatenate(fs).astype(np.uint32), BONE_COLOR))
+            v, f = np.concatenate(vs), np.concatenate(fs)
+            if detail_m:
+                v, f = simplify(v, f, detail_m)
+            self.bodies.append(BodyMesh(b, m.body(b).name, v.astype(np.float32),
+                                        f.astype(np.uint32), BONE_COLOR))
         # The controller (capsules in its body frame).
         ctrl = m.body("controller").id
         parts = []

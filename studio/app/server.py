@@ -63,6 +63,8 @@ class StudioApp:
         with quiet_stdout():       # viser's banner; serve() prints the URL itself
             self.server = viser.ViserServer(host=host, port=port, label="Fatigue Studio",
                                             verbose=verbose)
+        from .view import setup_lighting
+        setup_lighting(self.server)
         self.host = host
         self.port = self.server.get_port()
         self._play_t = 0.0

@@ -2,6 +2,7 @@
 
 Scene names are stable and hierarchical (all under ``/studio``):
 
+- ``/studio/lights/{sky,key}``            hemisphere and directional light
 - ``/studio/floor``                       floor grid
 - ``/studio/skeleton/<body>/bone``       bone meshes of one MuJoCo body (head: ``head``)
 - ``/studio/controller/{grip,nose,tip}`` the VR controller welded to the hand
@@ -63,6 +64,21 @@ def project(camera, point: np.ndarray) -> tuple[float, float] | None:
         return None
     t = np.tan(camera.fov / 2)
     return 0.5 + 0.5 * pc[0] / pc[2] / (t * camera.aspect), 0.5 + 0.5 * pc[1] / pc[2] / t
+
+
+def setup_lighting(server) -> None:
+    """Plain lights, no environment map and no shadows.
+
+    The default HDRI's prefiltering and the shadow shaders stall a software-rendered
+    browser (no GPU) for several seconds at load; these lights look the same on bones.
+    """
+    s = server.scene
+    s.configure_environment_map(None)
+    s.configure_default_lights(True, cast_shadow=False)
+    s.add_light_hemisphere(f"{ROOT}/lights/sky", sky_color=(255, 255, 255),
+                           ground_color=(120, 110, 100), intensity=1.6)
+    s.add_light_directional(f"{ROOT}/lights/key", color=(255, 255, 255), intensity=1.2,
+                            position=(-1.0, 2.0, 3.0), cast_shadow=False)
 
 
 class SceneView:

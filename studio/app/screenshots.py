@@ -1,0 +1,177 @@
+"""`python -m studio.app.screenshots`: the README's screenshots of the studio.
+
+Starts a studio on a free loopback port with a throw-away sessions folder, drives
+Debian's chromium with Playwright (never a downloaded browser) through a designer's
+walkthrough and writes PNGs to ``static/screenshots/``:
+
+1. ``layout.png``    the scene and the layout editor with F and each F_i
+2. ``costmap.png``   the cost-map overlay on the canvas
+3. ``refused.png``   a drop on an occupied cell, refused with a message
+4. ``replay.png``    a replay mid-way, muscles coloured by activation, the figures
+5. ``jobs.png``      an optimization job finished, ready to load
+6. ``compare.png``   two saved designs compared: table and box plot
+7. ``sessions.png``  the sessions tab after saving and exporting
+"""
+
+from __future__ import annotations
+
+import argparse
+import socket
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+CHROMIUM = "/usr/bin/chromium"
+CHROMIUM_ARGS = ["--no-sandbox", "--enable-unsafe-swiftshader", "--use-gl=swiftshader",
+                 "--disable-background-networking", "--disable-component-update",
+                 "--no-first-run"]
+VIEWPORT = {"width": 1400, "height": 900}
+OUT = Path(__file__).resolve().parents[2] / "static" / "screenshots"
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _wait(predicate, timeout: float, what: str):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        v = predicate()
+        if v:
+            return v
+        time.sleep(0.05)
+    raise TimeoutError(f"timed out waiting for {what}")
+
+
+def take(out: Path = OUT, job_budget: int = 30) -> list[Path]:
+    from playwright.sync_api import sync_playwright
+
+    from .server import StudioApp
+    from .view import project
+
+    out.mkdir(parents=True, exist_ok=True)
+    written: list[Path] = []
+    with tempfile.TemporaryDirectory() as tmp:
+        app = StudioApp(port=_free_port(), sessions_dir=tmp)
+        try:
+            app.scene_ready.wait(60)
+            app.wait_idle(60)
+            with sync_playwright() as p:
+                browser = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+                known = set(app.server.get_clients())
+                page = browser.new_page(viewport=VIEWPORT)
+                page.goto(app.url)
+                page.locator("h3", has_text="F = ").wait_for(timeout=90_000)
+                client = _wait(lambda: next((c for i, c in app.server.get_clients().items()
+                                             if i not in known), None), 30, "the client")
+                _wait(lambda: client.camera.image_width == VIEWPORT["width"], 30, "the camera")
+                # Close viser's software-rendering notice so it does not cover the scene.
+                for b in page.locator(".mantine-Notification-root button").all():
+                    b.click()
+
+                def shot(name: str, settle: float = 1.5) -> None:
+                    time.sleep(settle)
+                    path = out / name
+                    page.screenshot(path=str(path))
+                    written.append(path)
+                    print(f"wrote {path}", file=sys.stderr)
+
+                def screen(world):
+                    box = page.locator("canvas").first.bounding_box()
+                    x, y = project(client.camera, world)
+                    return box["x"] + x * box["width"], box["y"] + y * box["height"]
+
+                def drag(a, b, hold: bool = False):
+                    (ax, ay), (bx, by) = screen(a), screen(b)
+                    page.mouse.move(ax, ay)
+                    page.mouse.down()
+                    for i in range(1, 13):
+                        page.mouse.move(ax + (bx - ax) * i / 12, ay + (by - ay) * i / 12)
+                        time.sleep(0.03)
+                    page.mouse.up()
+
+                def field(label: str):
+                    return page.locator(f"xpath=//label[normalize-space(text())='{label}']/ancestor"
+                                        "::div[contains(@class, 'mantine-Flex-root')][1]//input")
+
+                def select(label: str, option: str) -> None:
+                    page.get_by_label(label, exact=True).click()
+                    page.get_by_role("option", name=option, exact=True).click()
+
+                # 1. Layout: move button 1 up-left by dragging it, see F change.
+                drag(app.view.button_world(0), app.scene.cell_world(7))
+                page.get_by_text("layout 7,9,10 ·").wait_for(timeout=30_000)
+                shot("layout.png")
+                # 2. Cost map overlay.
+                page.get_by_label("Cost map overlay").check()
+                _wait(lambda: app.state.costmap is not None, 120, "the cost map")
+                shot("costmap.png", 2.5)
+                page.get_by_label("Cost map overlay").uncheck()
+                # 3. A refused drop.
+                drag(app.view.button_world(2), app.scene.cell_world(9))
+                page.get_by_text("Refused:", exact=False).wait_for(timeout=30_000)
+                shot("refused.png")
+                # 4. Replay, paused mid-way.
+                page.get_by_role("tab", name="Replay").click()
+                page.get_by_role("button", name="Play", exact=True).click()
+                _wait(lambda: app.state.frame >= app.state.replay.n * 0.45, 30, "mid replay")
+                page.get_by_role("button", name="Pause", exact=True).click()
+                shot("replay.png", 2.5)
+                # 5. A job.
+                page.get_by_role("tab", name="Jobs").click()
+                select("Method", "random")
+                budget = field("Budget (0 = default)")
+                budget.fill(str(job_budget))
+                budget.press("Tab")
+                _wait(lambda: app.nb_budget.value == job_budget, 10, "the budget")
+                page.get_by_role("button", name="Start job").click()
+                jid = _wait(lambda: max(app._job_rows, default=None), 30, "the job")
+                _wait(lambda: app.store.get_job(jid).status in ("done", "failed", "cancelled"),
+                      600, "the job")
+                _wait(lambda: app._job_snapshot.get(jid, ("",))[0] == app.store.get_job(jid).status,
+                      10, "the job row")
+                shot("jobs.png")
+                # 6. Compare: save the job's layout and the baseline, compare them.
+                app.save_job_result(jid)
+                app.load_layout((8, 9, 10), "three")
+                app.wait_idle()
+                app.save_design("baseline 8,9,10", "the static layout")
+                page.get_by_role("tab", name="Compare").click()
+                for box in app._design_boxes.values():
+                    box.value = True
+                app.nb_trials.value = 10
+                page.get_by_role("button", name="Compare", exact=True).click()
+                _wait(lambda: app._compare_shown is not None and
+                      app._compare_shown == app.state.compare_job, 600, "the comparison")
+                shot("compare.png", 2.5)
+                # 7. Sessions.
+                page.get_by_role("tab", name="Sessions").click()
+                name = field("Name")
+                name.fill("centre row")
+                name.press("Tab")
+                page.get_by_role("button", name="Save design").click()
+                page.get_by_text("Saved design 'centre row'").wait_for(timeout=30_000)
+                page.get_by_role("button", name="Export layout JSON").click()
+                page.get_by_text("Exported 'centre row'").wait_for(timeout=30_000)
+                shot("sessions.png")
+                browser.close()
+        finally:
+            app.stop()
+    return written
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m studio.app.screenshots",
+                                description="write the studio's README screenshots")
+    p.add_argument("--out", default=str(OUT))
+    p.add_argument("--job-budget", type=int, default=30)
+    args = p.parse_args(argv)
+    take(Path(args.out), args.job_budget)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,328 @@
+"""The studio in a real browser: Debian's chromium driven by Playwright, a real viser server.
+
+Each test opens a fresh page. Failing tests leave a screenshot in test-artifacts/.
+Run alone (it starts one chromium): ``pytest tests/test_app_browser.py``.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import re
+import socket
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+CHROMIUM = "/usr/bin/chromium"
+if not os.path.exists(CHROMIUM):
+    pytest.skip("Debian's chromium is not installed (apt-get install chromium)",
+                allow_module_level=True)
+playwright_sync = pytest.importorskip("playwright.sync_api")
+
+from studio.app.screenshots import CHROMIUM_ARGS, VIEWPORT  # noqa: E402
+from studio.app.server import StudioApp  # noqa: E402
+from studio.app.view import project  # noqa: E402
+
+ARTIFACTS = Path(__file__).resolve().parents[1] / "test-artifacts"
+LOAD_TIMEOUT_MS = 90_000
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def wait_for(predicate, timeout: float = 60.0, what: str = "condition"):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        value = predicate()
+        if value:
+            return value
+        time.sleep(0.05)
+    raise AssertionError(f"timed out waiting for {what}")
+
+
+@pytest.fixture(scope="module")
+def browser():
+    with playwright_sync.sync_playwright() as p:
+        b = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+        yield b
+        b.close()
+
+
+def start_app(sessions: Path) -> StudioApp:
+    app = StudioApp(port=free_port(), sessions_dir=str(sessions))
+    assert app.scene_ready.wait(60) and not app.load_error, app.load_error
+    assert app.wait_idle(60)
+    return app
+
+
+@pytest.fixture(scope="module")
+def app(tmp_path_factory):
+    a = start_app(tmp_path_factory.mktemp("browser-sessions"))
+    yield a
+    a.stop()
+
+
+@pytest.fixture
+def fresh(app):
+    """The module's app back at the baseline layout."""
+    app.load_layout((8, 9, 10), "three")
+    assert app.wait_idle()
+    return app
+
+
+@contextlib.contextmanager
+def screenshot_on_failure(page, name: str):
+    try:
+        yield
+    except BaseException:
+        ARTIFACTS.mkdir(exist_ok=True)
+        with contextlib.suppress(Exception):
+            page.screenshot(path=str(ARTIFACTS / f"{name}.png"), full_page=True)
+        raise
+
+
+class Studio:
+    """One browser page on the studio, with the console it produced."""
+
+    def __init__(self, browser, app: StudioApp):
+        self.app = app
+        known = set(app.server.get_clients())
+        self.page = browser.new_page(viewport=VIEWPORT)
+        self.console: list[tuple[str, str]] = []
+        self.page.on("console", lambda m: self.console.append((m.type, m.text)))
+        self.page.on("pageerror", lambda e: self.console.append(("pageerror", str(e))))
+        self.page.goto(app.url)
+        self.effort_heading().wait_for(timeout=LOAD_TIMEOUT_MS)
+        # This page's viser client, once its camera (the default view) is reported.
+        self.client = wait_for(lambda: next((c for i, c in app.server.get_clients().items()
+                                             if i not in known), None), 30, "the client")
+        wait_for(lambda: self.client.camera.image_width == VIEWPORT["width"], 30, "the camera")
+
+    def close(self) -> None:
+        self.page.close()
+
+    def errors(self) -> list[tuple[str, str]]:
+        return [m for m in self.console if m[0] in ("error", "pageerror")]
+
+    def effort_heading(self):
+        return self.page.locator("h3", has_text=re.compile(r"^F = \d"))
+
+    def effort(self) -> str:
+        return self.effort_heading().inner_text()
+
+    def effort_block(self) -> str:
+        return self.effort_heading().locator("xpath=..").inner_text()
+
+    def tab(self, name: str) -> None:
+        self.page.get_by_role("tab", name=name).click()
+
+    def field(self, label: str):
+        """The input next to a label (viser's text inputs do not tie label and input)."""
+        return self.page.locator(f"xpath=//label[normalize-space(text())='{label}']"
+                                 "/ancestor::div[contains(@class, 'mantine-Flex-root')][1]//input")
+
+    def select(self, label: str, option: str) -> None:
+        self.page.get_by_label(label, exact=True).click()
+        self.page.get_by_role("option", name=option, exact=True).click()
+
+    def screen(self, world: np.ndarray) -> tuple[float, float]:
+        box = self.page.locator("canvas").first.bounding_box()
+        x, y = project(self.client.camera, world)
+        return box["x"] + x * box["width"], box["y"] + y * box["height"]
+
+    def drag(self, start_world: np.ndarray, end_world: np.ndarray, steps: int = 12) -> None:
+        (ax, ay), (bx, by) = self.screen(start_world), self.screen(end_world)
+        mouse = self.page.mouse
+        mouse.move(ax, ay)
+        mouse.down()
+        for i in range(1, steps + 1):
+            mouse.move(ax + (bx - ax) * i / steps, ay + (by - ay) * i / steps)
+            time.sleep(0.03)
+        mouse.up()
+
+
+@pytest.fixture
+def studio(browser, fresh, request):
+    s = Studio(browser, fresh)
+    with screenshot_on_failure(s.page, request.node.name):
+        yield s
+    s.close()
+
+
+def test_page_loads_without_console_errors(studio):
+    page = studio.page
+    time.sleep(2.0)                                # let the scene and figures settle
+    assert studio.errors() == []
+    assert page.locator("canvas").count() >= 1
+    assert studio.effort() == f"F = {studio.app.state.evaluation.mean:.3f}"
+    assert page.get_by_role("tab").all_inner_texts() == ["Layout", "Replay", "Jobs", "Compare",
+                                                         "Sessions"]
+    assert page.get_by_label("Button 1 cell", exact=True).input_value() == "8"
+
+
+def test_changing_a_buttons_cell_changes_the_effort(studio):
+    app, page = studio.app, studio.page
+    before = studio.effort()
+    # Through the cell picker...
+    studio.select("Button 1 cell", "2")
+    page.get_by_text("layout 2,9,10 ·").wait_for(timeout=30_000)
+    after_pick = studio.effort()
+    assert after_pick != before
+    assert after_pick == f"F = {app.state.evaluation.mean:.3f}"
+    # ... and by dragging button 2 from cell 9 to cell 16 in the 3D view.
+    studio.drag(app.view.button_world(1), app.scene.cell_world(16))
+    page.get_by_text("layout 2,16,10 ·").wait_for(timeout=30_000)
+    assert studio.effort() != after_pick
+    assert page.get_by_label("Button 2 cell", exact=True).input_value() == "16"
+    assert app.state.layout.cells == (2, 16, 10)
+    # Undo brings the picked layout back, with its effort.
+    page.get_by_role("button", name="Undo").click()
+    page.get_by_text("layout 2,9,10 ·").wait_for(timeout=30_000)
+    assert studio.effort() == after_pick
+
+
+def test_an_invalid_drop_is_refused(studio):
+    app, page = studio.app, studio.page
+    before = studio.effort()
+    # Onto the cell that button 2 holds.
+    studio.drag(app.view.button_world(0), app.scene.cell_world(9))
+    page.get_by_text("Refused: cell 9 is taken by button 2; button 1 stays in cell 8.").wait_for(
+        timeout=30_000)
+    # Off the canvas, above its top edge.
+    above = app.scene.uv_to_world([0.0, app.scene.canvas.height * 0.9])[0]
+    studio.drag(app.view.button_world(2), above)
+    page.get_by_text("Refused: button 3 was dropped off the canvas; it stays in cell 10.").wait_for(
+        timeout=30_000)
+    assert app.state.layout.cells == (8, 9, 10)
+    assert studio.effort() == before
+    assert page.get_by_label("Button 1 cell", exact=True).input_value() == "8"
+    # The buttons went back to their cells.
+    for k, cell in enumerate((8, 9, 10)):
+        u, v = app.scene.canvas.cell_uv(cell)
+        local = np.asarray(app.view._buttons[k].position)
+        assert np.dot(local, app.scene.canvas_right) == pytest.approx(u, abs=1e-9)
+        assert np.dot(local, app.scene.canvas_up) == pytest.approx(v, abs=1e-9)
+    # Picking an occupied cell in the picker is refused the same way.
+    studio.select("Button 3 cell", "8")
+    page.get_by_text("Refused: cell 8 is taken by button 1; button 3 stays in cell 10.").wait_for(
+        timeout=30_000)
+    wait_for(lambda: page.get_by_label("Button 3 cell", exact=True).input_value() == "10", 10,
+             "the picker to go back")
+
+
+def test_a_replay_plays(studio):
+    app, page = studio.app, studio.page
+    studio.tab("Replay")
+    page.get_by_text(re.compile(r"planner user on layout 8,9,10")).wait_for(timeout=30_000)
+    assert page.locator(".js-plotly-plot").count() >= 2
+    slider = page.get_by_role("slider").first
+    duration = float(slider.get_attribute("aria-valuemax"))
+    assert duration == pytest.approx(app.state.replay.duration, abs=0.01)
+    assert float(slider.get_attribute("aria-valuenow")) == 0.0
+    start = [tuple(f.position) for f in app.view._frames]
+    page.get_by_role("button", name="Play", exact=True).click()
+    wait_for(lambda: float(slider.get_attribute("aria-valuenow")) > 0.0, 30, "the playhead to move")
+    wait_for(lambda: float(slider.get_attribute("aria-valuenow")) >= duration - 1e-6, 60,
+             "the replay to reach its end")
+    assert [tuple(f.position) for f in app.view._frames] != start
+    assert app.pl_heat.figure.layout.shapes[0].x0 == pytest.approx(duration, abs=0.051)
+    # Colouring by fatigue redraws the heatmap for MF.
+    studio.select("Colour muscles by", "MF")
+    wait_for(lambda: "MF per muscle" in app.pl_heat.figure.layout.title.text, 30, "the MF heatmap")
+    page.get_by_text("Muscles coloured by MF", exact=False).wait_for(timeout=30_000)
+
+
+def test_a_small_job_completes_and_its_result_loads(studio):
+    optimize = pytest.importorskip("studio.optimize", reason="optimizers not built yet")
+    if not hasattr(optimize, "run_optimization"):
+        pytest.skip("studio.optimize has no run_optimization yet")
+    app, page = studio.app, studio.page
+    studio.tab("Jobs")
+    studio.select("Method", "random")
+    budget = studio.field("Budget (0 = default)")
+    budget.fill("5")
+    budget.press("Tab")
+    wait_for(lambda: app.nb_budget.value == 5, 10, "the budget")
+    page.get_by_role("button", name="Start job").click()
+    jid = wait_for(lambda: max(app._job_rows, default=None), 30, "the job row")
+    title = page.get_by_text(re.compile(rf"^#{jid} random · "))
+    title.first.wait_for(timeout=30_000)
+    seen = set()
+
+    def status():
+        text = title.first.inner_text()
+        seen.add(text.rsplit("· ", 1)[-1])
+        return text.endswith("· done") or text.endswith("· failed")
+
+    wait_for(status, 180, "the job to finish")
+    assert title.first.inner_text() == f"#{jid} random · done", app.store.get_job(jid).error
+    assert seen & {"queued", "running"}, "the job was never shown in progress"
+    bar = page.get_by_role("progressbar").first
+    assert float(bar.get_attribute("aria-valuenow")) == 100.0
+    job = app.store.get_job(jid)
+    page.get_by_text(f"best F = {job.best_effort:.3f} at "
+                     f"{','.join(map(str, job.best_layout))}").wait_for(timeout=30_000)
+    page.get_by_role("button", name="Load best").first.click()
+    layout_text = ",".join(map(str, job.best_layout))
+    studio.tab("Layout")
+    page.get_by_text(f"layout {layout_text} ·").wait_for(timeout=30_000)
+    assert app.state.layout.cells == tuple(job.best_layout)
+
+
+def test_a_saved_session_survives_a_server_restart(browser, tmp_path):
+    sessions = tmp_path / "sessions"
+    app = start_app(sessions)
+    s = Studio(browser, app)
+    try:
+        with screenshot_on_failure(s.page, "restart-before"):
+            s.select("Button 1 cell", "0")
+            s.page.get_by_text("layout 0,9,10 ·").wait_for(timeout=30_000)
+            s.tab("Sessions")
+            name = s.field("Name")
+            name.fill("restart check")
+            name.press("Tab")
+            wait_for(lambda: app.tx_name.value == "restart check", 10, "the name")
+            s.page.get_by_role("button", name="Save design").click()
+            s.page.get_by_text("Saved design 'restart check'").wait_for(timeout=30_000)
+    finally:
+        s.close()
+        app.stop()
+    app = start_app(sessions)
+    s = Studio(browser, app)
+    try:
+        with screenshot_on_failure(s.page, "restart-after"):
+            assert app.state.layout.cells == (8, 9, 10)       # a fresh session...
+            s.tab("Sessions")
+            assert s.page.get_by_label("Saved designs", exact=True).input_value() == "restart check"
+            s.page.get_by_role("button", name="Load", exact=True).click()
+            s.page.get_by_text("Loaded design 'restart check' (layout 0,9,10).").wait_for(
+                timeout=30_000)
+            s.tab("Layout")
+            s.page.get_by_text("layout 0,9,10 ·").wait_for(timeout=30_000)
+            assert s.page.get_by_label("Button 1 cell", exact=True).input_value() == "0"
+    finally:
+        s.close()
+        app.stop()
+
+
+def test_two_tabs_share_one_session(browser, fresh):
+    a, b = Studio(browser, fresh), Studio(browser, fresh)
+    try:
+        with screenshot_on_failure(a.page, "two-tabs"):
+            a.select("Button 2 cell", "3")
+            for s in (a, b):
+                s.page.get_by_text("layout 8,3,10 ·").wait_for(timeout=30_000)
+                assert s.page.get_by_label("Button 2 cell", exact=True).input_value() == "3"
+            b.select("Button 3 cell", "4")
+            for s in (a, b):
+                s.page.get_by_text("layout 8,3,4 ·").wait_for(timeout=30_000)
+            assert fresh.state.layout.cells == (8, 3, 4)
+    finally:
+        a.close()
+        b.close()
