@@ -240,6 +240,12 @@ def test_optimization_job_progress_cancel_and_load(app):
     app.load_job_result(job)
     assert app.wait_idle()
     assert app.state.layout.cells == tuple(j.best_layout)
+    # The result is also offered as a candidate in the Layout tab.
+    label = wait_for(lambda: next((c for c in app.dd_candidates.options
+                                   if c.startswith(f"job {job} random: ")), None), 10, "candidate")
+    assert app.move(0, next(c for c in range(18) if c not in j.best_layout)) and app.wait_idle()
+    assert app.load_candidate(label) and app.wait_idle()
+    assert app.state.layout.cells == tuple(j.best_layout)
     assert app.state.evaluation.mean == pytest.approx(j.best_effort, rel=1e-9)
     # A long job can be cancelled and keeps its best-so-far.
     long_job = app.start_job("random", 3, 4000)
@@ -247,3 +253,25 @@ def test_optimization_job_progress_cancel_and_load(app):
     app.cancel_job(long_job)
     wait_for(lambda: app.store.get_job(long_job).status == "cancelled", 60, "the cancel")
     assert app.store.get_job(long_job).progress < 1.0
+
+
+def test_rl_replay_or_a_clear_message(app):
+    """The RL user replays when a trained policy is present; otherwise its error is shown."""
+    from studio.evaluation import UserError, get_user
+
+    try:
+        get_user("rl", app.scene)
+        expected = None
+    except UserError as exc:
+        expected = str(exc)
+    app.dd_user.value = "rl"
+    if expected is None:
+        wait_for(lambda: app.state.replay is not None and app.state.replay.user == "rl", 120,
+                 "the RL replay")
+        assert "**rl** user on layout 8,9,10" in app.md_replay.content
+    else:
+        wait_for(lambda: "not available" in app.md_replay.content, 60, "the RL message")
+        assert expected in app.md_replay.content
+        assert app.state.replay.user == "planner"      # the planner's replay stays
+    app.dd_user.value = "planner"
+    wait_for(lambda: app.state.replay.user == "planner", 60, "the planner replay")

@@ -46,6 +46,15 @@ def _wait(predicate, timeout: float, what: str):
     raise TimeoutError(f"timed out waiting for {what}")
 
 
+def _shrink(path: Path) -> None:
+    """Re-save a screenshot with a 256-colour palette (about a third of the size)."""
+    from PIL import Image
+
+    with Image.open(path) as im:
+        small = im.convert("RGB").quantize(colors=256, method=Image.Quantize.MEDIANCUT)
+    small.save(path, optimize=True)
+
+
 def take(out: Path = OUT, job_budget: int = 30) -> list[Path]:
     from playwright.sync_api import sync_playwright
 
@@ -73,9 +82,11 @@ def take(out: Path = OUT, job_budget: int = 30) -> list[Path]:
                     b.click()
 
                 def shot(name: str, settle: float = 1.5) -> None:
+                    page.mouse.move(5, VIEWPORT["height"] - 5)     # no hover tooltips
                     time.sleep(settle)
                     path = out / name
                     page.screenshot(path=str(path))
+                    _shrink(path)
                     written.append(path)
                     print(f"wrote {path}", file=sys.stderr)
 
@@ -117,8 +128,8 @@ def take(out: Path = OUT, job_budget: int = 30) -> list[Path]:
                 # 4. Replay, paused mid-way.
                 page.get_by_role("tab", name="Replay").click()
                 page.get_by_role("button", name="Play", exact=True).click()
-                _wait(lambda: app.state.frame >= app.state.replay.n * 0.45, 30, "mid replay")
-                page.get_by_role("button", name="Pause", exact=True).click()
+                _wait(lambda: app.state.frame > 0, 30, "the replay to play")
+                app.seek(app.state.replay.duration * 0.55)    # paused mid-way for the shot
                 shot("replay.png", 2.5)
                 # 5. A job.
                 page.get_by_role("tab", name="Jobs").click()
@@ -138,7 +149,7 @@ def take(out: Path = OUT, job_budget: int = 30) -> list[Path]:
                 app.save_job_result(jid)
                 app.load_layout((8, 9, 10), "three")
                 app.wait_idle()
-                app.save_design("baseline 8,9,10", "the static layout")
+                assert app.save_design("static baseline", "cells 8, 9, 10")
                 page.get_by_role("tab", name="Compare").click()
                 for box in app._design_boxes.values():
                     box.value = True

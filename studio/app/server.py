@@ -39,6 +39,7 @@ POLL_S = 0.5                  # job table refresh
 PLAYER_HZ = 30.0
 FIGURE_EVERY_S = 0.25         # playhead refresh of the plotly figures while playing
 USERS = ("planner", "rl")
+NO_CANDIDATES = "(none yet)"
 
 
 class StudioApp:
@@ -175,6 +176,11 @@ class StudioApp:
                                                hint="effort of one press from rest in each cell")
             self.cb_costmap.on_update(self._on_costmap_toggle)
             self.html_costmap = gui.add_html("")
+            self.dd_candidates = gui.add_dropdown(
+                "Candidates", (NO_CANDIDATES,),
+                hint="best layouts of finished optimization jobs (Jobs tab)")
+            self.btn_candidate = gui.add_button("Load candidate", disabled=True)
+            self.btn_candidate.on_click(lambda ev: self.load_candidate(self.dd_candidates.value))
             self.bg_view = gui.add_button_group("View", tuple(VIEWS))
             self.bg_view.on_click(lambda ev: self._set_view(ev.client, ev.target.value))
 
@@ -438,8 +444,22 @@ class StudioApp:
         self.md_replay.content = (
             f"**{replay.user}** user on layout {','.join(map(str, replay.layout))}: "
             f"{replay.duration:.2f} s, {pressed}/{need} presses, F = {replay.effort:.3f}")
+        self.html_legend.content = self._legend_html()
         self._draw_frame()
         self._refresh_figures()
+
+    def seek(self, t: float) -> None:
+        """Pause the replay at ``t`` seconds."""
+        with self.lock:
+            st = self.state
+            if st.replay is None:
+                return
+            st.playing = False
+            self._play_t = min(max(float(t), 0.0), st.replay.duration)
+            st.frame = st.replay.frame_at(self._play_t)
+            self.sl_time.value = round(self._play_t, 2)
+            self._draw_frame()
+            self._refresh_figures()
 
     def _draw_frame(self) -> None:
         st = self.state
@@ -663,10 +683,24 @@ class StudioApp:
 
     def _add_candidate(self, job: Job) -> None:
         task = "five" if len(job.best_layout) == 5 else "three"
-        label = f"job {job.id} {job.config.get('method')}"
-        if not any(c.label == label for c in self.state.candidates):
-            self.state.candidates.append(Candidate(label, tuple(job.best_layout), task,
-                                                   job.best_effort))
+        cells = ",".join(map(str, job.best_layout))
+        label = f"job {job.id} {job.config.get('method')}: {cells} (F {job.best_effort:.3f})"
+        if any(c.label == label for c in self.state.candidates):
+            return
+        self.state.candidates.insert(0, Candidate(label, tuple(job.best_layout), task,
+                                                  job.best_effort))
+        self.dd_candidates.options = tuple(c.label for c in self.state.candidates)
+        self.dd_candidates.value = label
+        self.btn_candidate.disabled = False
+
+    def load_candidate(self, label: str) -> bool:
+        with self.lock:
+            found = next((c for c in self.state.candidates if c.label == label), None)
+        if found is None:
+            self._say("No candidate layouts yet: run a job in the Jobs tab.")
+            return False
+        self.load_layout(found.cells, found.task, f"Loaded candidate {found.label}.")
+        return True
 
     def _job_action(self, job_id: int):
         def cb(ev) -> None:

@@ -68,10 +68,14 @@ class Worker:
         with self._cv:
             return self._pending is None and not self.busy
 
-    def stop(self) -> None:
+    def stop(self, timeout: float = 30.0) -> None:
+        """Drop pending work, let the running job finish (up to ``timeout`` s)."""
         with self._cv:
             self._stop = True
+            self._pending = None
             self._cv.notify()
+        if self._thread is not threading.current_thread():
+            self._thread.join(timeout)
 
     def _run(self) -> None:
         while True:

@@ -37,7 +37,7 @@ MUSCLE_IDLE = (190, 70, 70)
 
 # Camera presets: (position, look_at) in world metres. The body faces -y, right is -x.
 VIEWS = {
-    "User": ((-0.35, 0.62, 1.86), (-0.02, -0.45, 1.52)),
+    "User": ((-0.40, 0.58, 1.87), (-0.13, -0.46, 1.50)),
     "Side": ((-1.55, -0.30, 1.65), (-0.05, -0.25, 1.45)),
     "Front": ((0.25, -1.75, 1.75), (-0.05, -0.25, 1.45)),
 }
