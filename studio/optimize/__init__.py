@@ -1,0 +1,224 @@
+"""Layout optimizers: static, random, exhaustive, Ax BO and the PPO UI agent.
+
+The studio runs any method as a background job through this API::
+
+    from studio.optimize import OptimizeConfig, run_optimization
+    result = run_optimization(OptimizeConfig("bo", budget=40), progress=cb, cancel=event)
+    result.best_layout, result.best_effort, result.history
+
+Every method is one ``Optimizer`` (``base.py``: configure, suggest, report, best)
+driven against one ``Objective`` (``objective.py``: mean F over seeded trials,
+cached, budgeted, cancellable). ``budget`` counts evaluations, i.e. distinct
+simulated layouts, the same unit for every method. Besides ``METHODS`` the
+five-button baseline ``heuristic`` (``heuristic.py``) runs through the same API.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+from ..errors import StudioError
+
+METHODS = ("static", "random", "exhaustive", "bo", "rl")
+EXTRA_METHODS = ("heuristic",)
+BUTTONS = (3, 5)
+
+
+class OptimizeError(StudioError):
+    """An optimization that cannot run as asked (method, buttons, budget)."""
+
+
+@dataclass(frozen=True)
+class OptimizeConfig:
+    """What to optimize. budget: evaluations (distinct simulated layouts); None = the
+    method's default. trials: seeded trials per evaluation (trial k uses seed + k)."""
+
+    method: str
+    buttons: int = 3
+    user: str = "planner"
+    budget: int | None = None
+    trials: int = 1
+    seed: int = 0
+
+
+@dataclass(frozen=True)
+class OptimizeResult:
+    """The outcome of one run. history: best effort after each evaluation."""
+
+    method: str
+    best_layout: tuple[int, ...]
+    best_effort: float
+    evaluations: int
+    wall_s: float
+    history: tuple[float, ...]
+    cancelled: bool = False
+    extra: dict = field(default_factory=dict)
+
+    def to_json(self) -> dict:
+        out = {"method": self.method,
+               "best_layout": list(self.best_layout) if self.best_layout is not None else None,
+               "best_effort": self.best_effort if self.best_layout is not None else None,
+               "evaluations": self.evaluations, "wall_s": self.wall_s,
+               "history": list(self.history), "cancelled": self.cancelled}
+        for k, v in self.extra.items():
+            out.setdefault(k, v)
+        return out
+
+
+def get_optimizer(method: str):
+    """A fresh optimizer for ``method`` (imports the heavy ones lazily)."""
+    if method == "static":
+        from .simple import StaticLayout
+        return StaticLayout()
+    if method == "random":
+        from .simple import RandomSearch
+        return RandomSearch()
+    if method == "exhaustive":
+        from .simple import Exhaustive
+        return Exhaustive()
+    if method == "bo":
+        from .bo import AxBO
+        return AxBO()
+    if method == "rl":
+        from .rl import UIAgent
+        return UIAgent()
+    if method == "heuristic":
+        from .heuristic import FrequencyHeuristic
+        return FrequencyHeuristic()
+    raise OptimizeError(f"unknown method {method!r}; expected one of "
+                        f"{', '.join(METHODS + EXTRA_METHODS)}")
+
+
+def check_config(config: OptimizeConfig) -> None:
+    """Refuse a bad config before any work (one clear message naming the value)."""
+    if config.method not in METHODS + EXTRA_METHODS:
+        raise OptimizeError(f"unknown method {config.method!r}; expected one of "
+                            f"{', '.join(METHODS + EXTRA_METHODS)}")
+    if isinstance(config.buttons, bool) or config.buttons not in BUTTONS:
+        raise OptimizeError(f"{config.buttons!r} buttons is not supported; expected 3 or 5")
+    if config.method == "exhaustive" and config.buttons != 3:
+        raise OptimizeError("exhaustive search is for three buttons only: 5 buttons on 18 cells "
+                            "have 18P5 = 1,028,160 ordered layouts; use --method heuristic, "
+                            "bo, rl or random")
+    for name in ("budget", "trials"):
+        v = getattr(config, name)
+        if v is None and name == "budget":
+            continue
+        if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+            raise OptimizeError(f"{name} {v!r} is not a positive integer; expected 1 or more")
+    from ..evaluation import USERS, UserError
+    if config.user not in USERS:
+        raise UserError(f"unknown user {config.user!r}; expected one of {', '.join(USERS)}")
+
+
+def run_optimization(config: OptimizeConfig, progress=None, cancel=None,
+                     store=None) -> OptimizeResult:
+    """Run one method to its budget (or until ``cancel.is_set()``).
+
+    progress(done, total, best_effort, best_layout) after each evaluation (total is
+    the budget). store: a ``studio.store.Store`` for the evaluation cache, or None.
+    """
+    from .base import SearchSpace, drive
+    from .objective import Objective
+
+    check_config(config)
+    t0 = time.perf_counter()
+    opt = get_optimizer(config.method)
+    budget = config.budget if config.budget is not None else opt.default_budget_for(config.buttons)
+    task = "five" if config.buttons == 5 else "three"
+    objective = Objective(task, user=config.user, trials=config.trials, seed=config.seed,
+                          budget=budget, store=store, progress=progress, cancel=cancel)
+    space = SearchSpace(n_buttons=config.buttons, task=task, user=config.user,
+                        trials=config.trials, seed=config.seed,
+                        frequencies=objective.frequencies)
+    opt.configure(space, budget, config.seed)
+    cancelled = drive(opt, objective, max_proposals=_max_proposals(config.method, budget))
+    extra = {"buttons": config.buttons, "user": config.user, "task": task,
+             "trials": config.trials, "seed": config.seed, "budget": budget,
+             "simulation_s": objective.sim_seconds, "store_hits": objective.store_hits}
+    extra.update(opt.extra())
+    if config.buttons == 5 and objective.best_layout is not None:
+        s = objective.cache[objective.best_layout]
+        extra["frequencies"] = list(objective.frequencies)
+        extra["weighted_effort"] = float(sum(p * f for p, f in zip(objective.frequencies,
+                                                                    s.per_button)))
+    if extra.get("runs"):
+        # Each PPO run's final (most likely) layout, with its effort when it was scored.
+        for run in extra["runs"]:
+            s = objective.cache.get(tuple(run["policy_layout"]))
+            run["policy_effort"] = s.effort if s is not None else None
+        scored = [r for r in extra["runs"] if r["policy_effort"] is not None]
+        if scored:
+            top = min(scored, key=lambda r: r["policy_effort"])
+            extra["policy_layout"], extra["policy_effort"] = top["policy_layout"], top["policy_effort"]
+    return OptimizeResult(
+        method=config.method, best_layout=objective.best_layout, best_effort=objective.best_effort,
+        evaluations=objective.evaluations, wall_s=time.perf_counter() - t0,
+        history=tuple(objective.history), cancelled=bool(cancelled), extra=extra)
+
+
+def _max_proposals(method: str, budget: int) -> int | None:
+    # RL repeats cached layouts by design (it ends by its timestep cap); BO by its
+    # trial cap; the others never repeat themselves.
+    return None
+
+
+def cli_optimize(args) -> tuple[dict, str]:
+    """``python -m studio optimize``: run with a progress bar on stderr."""
+    from ..evaluation import get_user
+    from ..progress import Progress
+
+    config = OptimizeConfig(method=args.method, buttons=args.buttons, user=args.user,
+                            budget=args.budget, trials=args.trials, seed=args.seed)
+    check_config(config)
+    get_user(config.user)          # a missing RL policy fails here, before any work
+    store = _open_store()
+    with Progress(f"optimize {config.method}", unit="eval") as bar:
+        def progress(done, total, best_effort, best_layout):
+            bar.update_to(done, total, best=f"{best_effort:.3f}",
+                          layout=",".join(map(str, best_layout)))
+        result = run_optimization(config, progress=progress, store=store)
+    if store is not None:
+        store.close()
+    payload = result.to_json()
+    return payload, describe(result)
+
+
+def _open_store():
+    """The default evaluation store, when the store module is present (else None)."""
+    try:
+        from ..store import Store
+    except ImportError:
+        return None
+    return Store()
+
+
+def describe(result: OptimizeResult) -> str:
+    """A few readable lines about a result."""
+    x = result.extra
+    head = (f"{result.method}: {x.get('buttons', '?')} buttons, {x.get('user', '?')} user, "
+            f"{x.get('trials', 1)} trial(s) per layout, seed {x.get('seed', 0)}")
+    if result.best_layout is None:
+        return head + "\nno layout was evaluated" + (" (cancelled)" if result.cancelled else "")
+    lines = [head,
+             f"best layout {','.join(map(str, result.best_layout))}: F = {result.best_effort:.4f}",
+             f"{result.evaluations} evaluations (distinct simulated layouts) in "
+             f"{result.wall_s:.1f} s (simulation {x.get('simulation_s', 0.0):.1f} s)"]
+    if "weighted_effort" in x:
+        lines.append(f"frequency-weighted effort sum(pi_i F_i) = {x['weighted_effort']:.4f}")
+    if result.method == "bo":
+        lines.append(f"Ax: {x.get('trials')} trials ({x.get('invalid_trials')} with a repeated "
+                     f"cell, {x.get('repeated_trials')} repeats), "
+                     f"{x.get('ax_seconds', 0.0):.1f} s in Ax")
+    if result.method == "rl":
+        pe = x.get("policy_effort")
+        lines.append(f"PPO: {x.get('timesteps')} timesteps; final policy's layout "
+                     f"{','.join(map(str, x.get('policy_layout', [])))}"
+                     + (f" (F = {pe:.4f})" if pe is not None else ""))
+    if result.method == "heuristic":
+        lines.append(f"start {','.join(map(str, x['start_layout']))} from the cost map "
+                     f"({x['costmap_rollouts']} single presses), {x['restarts']} restarts")
+    if result.cancelled:
+        lines.append("cancelled: best so far")
+    return "\n".join(lines)

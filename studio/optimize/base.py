@@ -1,0 +1,122 @@
+"""The optimizer interface: configure, then suggest and report until done, then best.
+
+Every method reads like Ax's ``Client`` workflow::
+
+    opt = RandomSearch()
+    opt.configure(space, budget=265, seed=0)
+    while batch := opt.suggest(max_n=1):
+        for layout in batch:
+            opt.report(layout, objective.score(layout))
+    layout, effort = opt.best()
+
+``drive`` is that loop, with the objective's cache, budget and cancellation: the
+objective simulates only layouts it has not scored yet, so a method may propose a
+layout twice for free, and a layout with a repeated cell is given the duplicate
+penalty without a simulation.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+from typing import ClassVar
+
+from ..geometry import CANVAS
+from .objective import BudgetExhausted, Cancelled, LayoutScore, Objective
+
+
+@dataclass(frozen=True)
+class SearchSpace:
+    """What a method may know about the problem (never the objective's values).
+
+    n_buttons, n_cells: layout shape. task, user, trials, seed: what an evaluation
+    means (a heuristic may run its own cost map with them). frequencies: how often
+    each button is pressed in the task's sequences (layout-independent).
+    """
+
+    n_buttons: int
+    task: str
+    user: str
+    trials: int
+    seed: int
+    frequencies: tuple[float, ...]
+    n_cells: int = CANVAS.n_cells
+
+
+class Optimizer(ABC):
+    """A layout search method. Subclasses set ``name`` and ``default_budget``."""
+
+    name: ClassVar[str] = ""
+    default_budget: ClassVar[int] = 1
+
+    def __init__(self) -> None:
+        self.space: SearchSpace | None = None
+        self.budget = 0
+        self.seed = 0
+        self._best: tuple[tuple[int, ...] | None, float] = (None, float("inf"))
+        self.reported = 0
+
+    @classmethod
+    def default_budget_for(cls, n_buttons: int) -> int:
+        """The evaluation budget used when none is given (fits 10 minutes on 2 cores)."""
+        return cls.default_budget
+
+    def configure(self, space: SearchSpace, budget: int, seed: int) -> None:
+        """Set the problem, the evaluation budget and the seed before the first suggest."""
+        self.space, self.budget, self.seed = space, int(budget), int(seed)
+
+    @abstractmethod
+    def suggest(self, max_n: int = 1) -> list[tuple[int, ...]]:
+        """Up to ``max_n`` layouts to score next; an empty list when the method is done."""
+
+    def report(self, layout: tuple[int, ...], score: LayoutScore) -> None:
+        """The objective's score of a suggested layout."""
+        self.reported += 1
+        if score.valid and score.effort < self._best[1]:
+            self._best = (tuple(layout), score.effort)
+
+    def best(self) -> tuple[tuple[int, ...] | None, float]:
+        """The best layout reported so far and its effort."""
+        return self._best
+
+    def extra(self) -> dict:
+        """Method-specific facts for the result (JSON-serializable)."""
+        return {}
+
+    def close(self) -> None:
+        """Release resources (threads, models); called once, also after cancellation."""
+
+
+def drive(opt: Optimizer, objective: Objective, max_proposals: int | None = None) -> bool:
+    """Run suggest/report until the method stops, the budget is spent or ``cancel`` is set.
+
+    Returns True when the run was cancelled. ``max_proposals`` bounds the layouts a
+    method may propose (cached ones included) so a method that only repeats itself ends.
+    """
+    proposals = 0
+    try:
+        while not objective.exhausted:
+            if objective.cancelled():
+                return True
+            remaining = None if objective.budget is None else objective.budget - objective.evaluations
+            batch = opt.suggest(max_n=remaining or 1)
+            if not batch:
+                return False
+            proposals += len(batch)
+            try:
+                scores = objective.score_many(batch)
+            except (Cancelled, BudgetExhausted) as stop:
+                for lay in batch:              # report what was scored before the stop
+                    s = objective.peek(lay)
+                    if s is not None:
+                        opt.report(tuple(lay), s)
+                if isinstance(stop, Cancelled):
+                    return True
+                return False
+            for lay, s in zip(batch, scores):
+                opt.report(tuple(lay), s)
+            if max_proposals is not None and proposals >= max_proposals:
+                return False
+        return objective.cancelled()
+    finally:
+        opt.close()

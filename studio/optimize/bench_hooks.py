@@ -1,0 +1,84 @@
+"""Optimizer speeds for ``python -m studio bench`` (measured, never asserted).
+
+- ``exhaustive_layouts_per_s(n)``: three-button layouts per second through the
+  objective's parallel prefix tree (the exhaustive method's path), n layouts.
+- ``bo_seconds_per_iteration(iterations)``: Ax's wall time per BO iteration
+  (``get_next_trials``) after the 15 Sobol layouts, with real evaluations.
+- ``ui_agent_time_to_gap(gap)``: seconds (and evaluations) for the UI agent to reach
+  a layout within ``gap`` of the exhaustive optimum; the optimum comes from an
+  exhaustive run in the same process (``table`` may pass a precomputed one).
+"""
+
+from __future__ import annotations
+
+import time
+
+from ..batch import all_three_button_layouts
+from .objective import Objective
+
+
+def exhaustive_layouts_per_s(n: int = 200, seed: int = 0, workers: int | None = None) -> dict:
+    """Score ``n`` three-button layouts via the tree, as the exhaustive run does.
+
+    The sample is two contiguous blocks of the lexicographic order (first button 0 and
+    first button 17, n/2 each), so prefixes are shared as in the full run and both
+    workers are busy; the rest -> first-button segment is amortized over n/2 layouts
+    instead of 272, so this slightly underestimates the full run's rate.
+    """
+    layouts = all_three_button_layouts()
+    half = max(1, n // 2)
+    sample = [lay for lay in layouts if lay[0] == 0][:half] + \
+        [lay for lay in layouts if lay[0] == 17][:n - half]
+    obj = Objective("three", seed=seed, workers=workers)
+    t0 = time.perf_counter()
+    obj.score_many(sample)
+    wall = time.perf_counter() - t0
+    return {"layouts": len(sample), "wall_s": wall, "layouts_per_s": len(sample) / wall}
+
+
+def bo_seconds_per_iteration(iterations: int = 5, seed: int = 0) -> dict:
+    """Mean Ax time per BO iteration over ``iterations`` BO steps after 15 Sobol ones."""
+    from . import OptimizeConfig, run_optimization
+    from .bo import SOBOL_TRIALS
+    res = run_optimization(OptimizeConfig("bo", budget=SOBOL_TRIALS + iterations, seed=seed))
+    x = res.extra
+    return {"iterations": iterations, "seconds_per_iteration": x["ax_seconds_per_bo_iteration"],
+            "sobol_seconds_per_iteration": x["ax_seconds_per_sobol_iteration"],
+            "wall_s": res.wall_s}
+
+
+def exhaustive_table(seed: int = 0) -> dict[tuple[int, ...], float]:
+    """Mean effort of every three-button layout (one trial, ``seed``)."""
+    obj = Objective("three", seed=seed)
+    obj.score_many(all_three_button_layouts())
+    return {lay: s.effort for lay, s in obj.cache.items()}
+
+
+def ui_agent_time_to_gap(gap: float = 0.02, seed: int = 0, budget: int | None = None,
+                         table: dict | None = None) -> dict:
+    """Seconds until the UI agent first scores a layout within ``gap`` of the optimum."""
+    from . import OptimizeConfig, run_optimization
+    t_table = 0.0
+    if table is None:
+        t0 = time.perf_counter()
+        table = exhaustive_table(seed)
+        t_table = time.perf_counter() - t0
+    optimum = min(table.values())
+    reached: dict = {}
+    t0 = time.perf_counter()
+
+    class _Reached:
+        def is_set(self) -> bool:
+            return bool(reached)
+
+    def progress(done, total, best_effort, best_layout):
+        if not reached and best_effort <= optimum * (1 + gap):
+            reached.update(seconds=time.perf_counter() - t0, evaluations=done,
+                           layout=list(best_layout), effort=best_effort)
+
+    res = run_optimization(OptimizeConfig("rl", budget=budget, seed=seed), progress=progress,
+                           cancel=_Reached())
+    return {"gap": gap, "optimum": optimum, "reached": bool(reached),
+            "seconds": reached.get("seconds"), "evaluations": reached.get("evaluations"),
+            "layout": reached.get("layout"), "run_wall_s": res.wall_s,
+            "exhaustive_table_s": t_table}

@@ -1,0 +1,120 @@
+"""A strong baseline for many buttons: frequency-to-cost assignment, then local search.
+
+1. Cost map: one press from rest in each of the 18 cells (``evaluation.costmap``,
+   the same user, trials and seed as the objective). These single presses are not
+   layout evaluations; they are reported as ``costmap_rollouts``.
+2. Assignment: the most frequently pressed button goes to the cheapest cell, the
+   next to the next cheapest, and so on (frequencies of the task's sequences).
+3. Local search on the real objective: from the current layout, try every swap of
+   two buttons' cells and every move of one button to a free cell, most promising
+   first by the cost map's estimate (sum over moved buttons of frequency x cell
+   cost change); take the first that lowers F. At a local optimum, perturb the best
+   layout with two random moves and continue, until the budget is spent.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .base import Optimizer
+from .objective import LayoutScore
+from .simple import DEFAULT_SEARCH_BUDGET
+
+
+class FrequencyHeuristic(Optimizer):
+    """Cheapest cells for the most used buttons, then first-improvement local search."""
+
+    name = "heuristic"
+    default_budget = DEFAULT_SEARCH_BUDGET
+
+    def configure(self, space, budget, seed) -> None:
+        super().configure(space, budget, seed)
+        from ..evaluation import costmap
+        self.rng = np.random.default_rng([seed, 0xC057])
+        cells = costmap(space.user, trials=space.trials, seed=space.seed)
+        worst = max(c.effort_mean for c in cells if c.effort_mean is not None)
+        # A cell no trial could press from rest costs more than any cell that was.
+        self.cost = np.array([c.effort_mean if c.effort_mean is not None else 10 * worst
+                              for c in cells])
+        self.costmap_rollouts = len(cells) * space.trials
+        freq = np.asarray(space.frequencies)
+        by_use = np.argsort(-freq, kind="stable")
+        by_cost = np.argsort(self.cost, kind="stable")
+        start = [0] * space.n_buttons
+        for b, c in zip(by_use, by_cost):
+            start[int(b)] = int(c)
+        self.freq = freq
+        self.start = tuple(start)
+        self.current: tuple[int, ...] | None = None
+        self.current_effort = float("inf")
+        self.tried: set = set()
+        self.known: dict[tuple[int, ...], float] = {}
+        self.queue: list[tuple[int, ...]] = [self.start]
+        self.restarts = 0
+        self.local_optima: list[list[int]] = []
+
+    # -- neighbourhood ------------------------------------------------------------------
+    def _neighbours(self, layout: tuple[int, ...]) -> list[tuple[int, ...]]:
+        n, cells = len(layout), set(layout)
+        free = [c for c in range(self.space.n_cells) if c not in cells]
+        out: list[tuple[float, tuple[int, ...]]] = []
+        for i in range(n):
+            for j in range(i + 1, n):           # swap two buttons
+                lay = list(layout)
+                lay[i], lay[j] = lay[j], lay[i]
+                est = (self.freq[i] - self.freq[j]) * (self.cost[layout[j]] - self.cost[layout[i]])
+                out.append((est, tuple(lay)))
+            for c in free:                      # move one button to a free cell
+                lay = list(layout)
+                lay[i] = c
+                out.append((self.freq[i] * (self.cost[c] - self.cost[layout[i]]), tuple(lay)))
+        out.sort(key=lambda t: t[0])
+        return [lay for _, lay in out]
+
+    def _perturb(self, layout: tuple[int, ...]) -> tuple[int, ...]:
+        lay = list(layout)
+        for _ in range(2):
+            i = int(self.rng.integers(len(lay)))
+            free = [c for c in range(self.space.n_cells) if c not in lay]
+            lay[i] = int(self.rng.choice(free))
+        return tuple(lay)
+
+    # -- the optimizer interface --------------------------------------------------------
+    def suggest(self, max_n: int = 1) -> list[tuple[int, ...]]:
+        while not self.queue:
+            base = self.current if self.current is not None else self.start
+            nbrs = self._neighbours(base)
+            # A neighbour scored earlier (from another base) that beats this one: move.
+            better = [lay for lay in nbrs if self.known.get(lay, np.inf) < self.current_effort]
+            if better:
+                self.current = min(better, key=self.known.get)
+                self.current_effort = self.known[self.current]
+                continue
+            nbrs = [lay for lay in nbrs if lay not in self.tried]
+            if nbrs:
+                self.queue = nbrs
+                break
+            # Local optimum with every neighbour tried: restart near the best layout.
+            self.local_optima.append(list(self.best()[0] or base))
+            self.restarts += 1
+            for _ in range(100):
+                cand = self._perturb(self.best()[0] or base)
+                if cand not in self.tried:
+                    break
+            self.current, self.current_effort = None, float("inf")
+            self.queue = [cand]
+        lay = self.queue.pop(0)
+        self.tried.add(lay)
+        return [lay]
+
+    def report(self, layout, score: LayoutScore) -> None:
+        super().report(layout, score)
+        self.known[tuple(layout)] = score.effort
+        if score.valid and score.effort < self.current_effort:
+            self.current, self.current_effort = tuple(layout), score.effort
+            self.queue = []                     # first improvement: move there
+
+    def extra(self) -> dict:
+        return {"start_layout": list(self.start), "costmap_rollouts": self.costmap_rollouts,
+                "cell_costs": [float(c) for c in self.cost], "restarts": self.restarts,
+                "local_optima": self.local_optima}

@@ -1,0 +1,406 @@
+"""What every optimizer minimizes: a layout's mean effort F over seeded trials.
+
+``Objective`` is the one place where layouts are simulated during an optimization.
+It caches every score (an in-memory dict, plus the evaluation store when one is
+given), so a layout proposed twice costs one simulation; it counts
+``evaluations`` as distinct simulated layouts; it keeps ``history`` (the best
+effort after each evaluation), calls ``progress`` after each evaluation, checks
+``cancel`` before each simulation and refuses to simulate beyond ``budget``.
+
+Trial k of an evaluation uses trial seed ``seed + k`` (as ``studio.evaluate``), so
+the objective is a deterministic function of the layout for a given seed, and all
+methods of one run see the same noise draws.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import os
+import queue
+import time
+from dataclasses import dataclass, field
+from typing import Callable, Iterable, Sequence
+
+import numpy as np
+
+from ..errors import StudioError
+from ..geometry import CANVAS, Layout, LayoutError
+from ..task import FAIL_PENALTY, Task, get_task, usage_frequencies
+
+#: Effort given to a layout that puts two buttons in one cell (never simulated).
+#: As large as a failed press: the method's "large penalty" for ill-formed layouts.
+DUPLICATE_PENALTY = FAIL_PENALTY
+
+#: Below this many new layouts, a batch is simulated one layout at a time.
+TREE_MIN_BATCH = 32
+
+
+class Cancelled(Exception):
+    """Raised by ``Objective`` when ``cancel`` is set before a simulation."""
+
+
+class BudgetExhausted(Exception):
+    """Raised by ``Objective`` when a new layout would exceed the evaluation budget."""
+
+
+@dataclass(frozen=True)
+class LayoutScore:
+    """The objective's verdict on one layout.
+
+    effort: mean F over the trials (FAIL_PENALTY per unpressed button; DUPLICATE_PENALTY
+    for a layout with a repeated cell). per_button: mean F_i per button (effort of the
+    transitions to button i). frequencies: mean usage frequency of each button over the
+    trials' sequences. success_rate: fraction of trials that pressed every button.
+    valid: False for a repeated cell (nothing was simulated).
+    """
+
+    layout: tuple[int, ...]
+    effort: float
+    per_button: tuple[float, ...]
+    frequencies: tuple[float, ...]
+    success_rate: float
+    valid: bool = True
+
+
+def is_valid(layout: Sequence[int], n_cells: int = CANVAS.n_cells) -> bool:
+    return len(set(layout)) == len(layout) and all(0 <= int(c) < n_cells for c in layout)
+
+
+def _check_user(user: str) -> None:
+    from ..evaluation import USERS, UserError, get_user
+    if user not in USERS:
+        raise UserError(f"unknown user {user!r}; expected one of {', '.join(USERS)}")
+    get_user(user)          # a missing RL policy fails here, before any work
+
+
+@dataclass
+class Objective:
+    """Mean effort of a layout on ``task`` for ``user`` over ``trials`` seeded trials.
+
+    progress(done, total, best_effort, best_layout) is called after each evaluation
+    (total is ``budget``, or None). cancel: anything with ``is_set()``.
+    """
+
+    task: Task
+    user: str = "planner"
+    trials: int = 1
+    seed: int = 0
+    budget: int | None = None
+    store: object | None = None
+    effort_model: str = "3cc-r"
+    progress: Callable | None = None
+    cancel: object | None = None
+    workers: int | None = None
+    cache: dict = field(default_factory=dict)
+    history: list = field(default_factory=list)
+    evaluations: int = 0
+    best_layout: tuple[int, ...] | None = None
+    best_effort: float = float("inf")
+    sim_seconds: float = 0.0
+    store_hits: int = 0
+    _pending_store: list = field(default_factory=list, repr=False)
+
+    def __post_init__(self) -> None:
+        if isinstance(self.task, str):
+            self.task = get_task(self.task)
+        if isinstance(self.trials, bool) or not isinstance(self.trials, int) or self.trials < 1:
+            raise LayoutError(f"trials {self.trials!r} is not a positive integer; expected 1 or more")
+        _check_user(self.user)
+        self._frequencies = self._task_frequencies()
+
+    # -- the frequency of each button in the trials' sequences (layout-independent) ------
+    def _task_frequencies(self) -> tuple[float, ...]:
+        n = self.task.n_buttons
+        probe = Layout(tuple(range(n)))
+        f = np.mean([usage_frequencies(self.task.sequence(probe, self.seed + k), n)
+                     for k in range(self.trials)], axis=0)
+        return tuple(float(x) for x in f)
+
+    @property
+    def frequencies(self) -> tuple[float, ...]:
+        """Mean usage frequency of each button over the trials' sequences."""
+        return self._frequencies
+
+    @property
+    def exhausted(self) -> bool:
+        return self.budget is not None and self.evaluations >= self.budget
+
+    def cancelled(self) -> bool:
+        return self.cancel is not None and self.cancel.is_set()
+
+    # -- scoring -------------------------------------------------------------------------
+    def invalid_score(self, layout: tuple[int, ...]) -> LayoutScore:
+        n = len(layout)
+        return LayoutScore(layout, DUPLICATE_PENALTY, (DUPLICATE_PENALTY / n,) * n,
+                           self._frequencies, 0.0, valid=False)
+
+    def check(self, layout: Sequence[int]) -> tuple[int, ...]:
+        layout = tuple(int(c) for c in layout)
+        if len(layout) != self.task.n_buttons:
+            raise LayoutError(f"layout {','.join(map(str, layout))} has {len(layout)} buttons; "
+                              f"the {self.task.name}-button task expects {self.task.n_buttons}")
+        for c in layout:
+            CANVAS.check_cell(c)
+        return layout
+
+    def peek(self, layout: Sequence[int]) -> LayoutScore | None:
+        """The score if it costs no simulation (cached or invalid), else None."""
+        layout = self.check(layout)
+        if not is_valid(layout):
+            return self.invalid_score(layout)
+        return self.cache.get(layout)
+
+    def score(self, layout: Sequence[int]) -> LayoutScore:
+        """Score one layout (simulating it if it is new)."""
+        return self.score_many([layout])[0]
+
+    def __call__(self, layout: Sequence[int]) -> float:
+        return self.score(layout).effort
+
+    def score_many(self, layouts: Iterable[Sequence[int]]) -> list[LayoutScore]:
+        """Score layouts; new ones are simulated (as a shared-prefix tree when many).
+
+        Raises Cancelled or BudgetExhausted before simulating a layout that it may not;
+        everything scored until then stays in the cache and the history.
+        """
+        layouts = [self.check(lay) for lay in layouts]
+        new: list[tuple[int, ...]] = []
+        seen: set = set()
+        for lay in layouts:
+            if is_valid(lay) and lay not in self.cache and lay not in seen:
+                seen.add(lay)
+                new.append(lay)
+        if new:
+            self._from_store(new)
+            new = [lay for lay in new if lay not in self.cache]
+        if new:
+            if self.cancelled():
+                raise Cancelled()
+            if self.exhausted:
+                raise BudgetExhausted()
+            allowed = new if self.budget is None else new[:self.budget - self.evaluations]
+            self._simulate(allowed)
+            if len(allowed) < len(new):
+                raise BudgetExhausted()
+        return [self.peek(lay) for lay in layouts]
+
+    def _record(self, score: LayoutScore) -> None:
+        self.cache[score.layout] = score
+        self.evaluations += 1
+        if score.effort < self.best_effort:
+            self.best_effort, self.best_layout = score.effort, score.layout
+        self.history.append(self.best_effort)
+        if self.progress is not None:
+            self.progress(self.evaluations, self.budget, self.best_effort, self.best_layout)
+
+    # -- simulation backends -------------------------------------------------------------
+    def _simulate(self, layouts: list[tuple[int, ...]]) -> None:
+        t0 = time.perf_counter()
+        try:
+            if not self.task.show_all and len(layouts) >= TREE_MIN_BATCH:
+                self._simulate_tree(layouts)
+            else:
+                for lay in layouts:
+                    if self.cancelled():
+                        raise Cancelled()
+                    self._record(self._evaluate_one(lay))
+        finally:
+            self._flush_store()
+            self.sim_seconds += time.perf_counter() - t0
+
+    def _evaluate_one(self, layout: tuple[int, ...]) -> LayoutScore:
+        from ..evaluation import evaluate
+        ev = None
+        if self.store is not None:
+            cached = _cached_eval()
+            if cached is not None:
+                ev = cached(Layout(layout), self.task, self.user, self.trials, self.seed,
+                            self.effort_model, self.store)
+        if ev is None:
+            ev = evaluate(Layout(layout), self.task, user=self.user, trials=self.trials,
+                          seed=self.seed, effort_model=self.effort_model)
+        return LayoutScore(layout, ev.mean, tuple(b.mean for b in ev.per_button),
+                           self._frequencies, ev.success_rate)
+
+    def _simulate_tree(self, layouts: list[tuple[int, ...]]) -> None:
+        """All trial seeds of many three-button layouts through the prefix tree, in parallel."""
+        per_seed: dict[tuple[int, ...], list] = {lay: [] for lay in layouts}
+        for k in range(self.trials):
+            last = k == self.trials - 1
+            on_result = (lambda r: self._tree_done(r, per_seed)) if last else \
+                (lambda r: per_seed[r.layout].append(r))
+            tree_map(layouts, self.task.name, self.user, self.seed + k, on_result,
+                     cancel=self.cancel, workers=self.workers)
+        if self.cancelled():
+            raise Cancelled()
+
+    def _tree_done(self, result, per_seed: dict) -> None:
+        rs = per_seed.pop(result.layout) + [result]
+        values = [_value_of_trial(r, self.user, self.effort_model) for r in rs]
+        self._pending_store.extend(rs)
+        if len(self._pending_store) >= 64 * self.trials:
+            self._flush_store()
+        self._record(score_of_values(result.layout, values, self._frequencies))
+
+    # -- the evaluation store (studio.store / studio.cached_eval, when present) -----------
+    def _from_store(self, layouts: list[tuple[int, ...]]) -> None:
+        """Scores of layouts whose every trial is already in the store (no simulation)."""
+        if self.store is None:
+            return
+        bridge = _store_bridge()
+        if bridge is None:
+            return
+        found = bridge.lookup(self.store, layouts, self.task, self.user, self.trials,
+                              self.seed, self.effort_model)
+        for lay in layouts:                    # in the order asked, for a stable history
+            if self.exhausted:
+                return
+            if lay in found:
+                self.store_hits += 1
+                self._record(score_of_values(lay, found[lay], self._frequencies))
+
+    def _flush_store(self) -> None:
+        if self.store is None or not self._pending_store:
+            self._pending_store = []
+            return
+        bridge = _store_bridge()
+        if bridge is not None:
+            bridge.save(self.store, self._pending_store, self.task, self.user, self.effort_model)
+        self._pending_store = []
+
+
+def score_of_values(layout: tuple[int, ...], values: list[dict],
+                    frequencies: tuple[float, ...]) -> LayoutScore:
+    """A LayoutScore from per-trial values in ``evaluation.trial_value``'s format."""
+    n = len(layout)
+    per_button = np.zeros(n)
+    totals, success = [], []
+    for v in values:
+        f = np.asarray(v["efforts"], dtype=float)
+        totals.append(float(f.sum()))
+        for b, fi in zip(v["buttons"], f):
+            per_button[b] += fi
+        success.append(len(v["pressed"]) == v["required"] and all(v["pressed"]))
+    per_button /= len(values)
+    return LayoutScore(layout, float(np.mean(totals)), tuple(float(x) for x in per_button),
+                       frequencies, float(np.mean(success)))
+
+
+def _value_of_trial(result, user: str, effort_model: str) -> dict:
+    efforts = result.efforts if effort_model == "3cc-r" else result.ce
+    return {"user": user, "buttons": list(result.buttons),
+            "cells": [result.layout[b] for b in result.buttons], "efforts": list(efforts),
+            "pressed": list(result.pressed), "required": result.n_required,
+            "completion_time": result.completion_time_s}
+
+
+def _cached_eval():
+    try:
+        from ..cached_eval import evaluate_cached
+    except ImportError:
+        return None
+    return evaluate_cached
+
+
+def _store_bridge():
+    try:
+        from . import store_bridge
+    except ImportError:
+        return None
+    return store_bridge
+
+
+# -- parallel prefix-tree evaluation with per-layout progress and cancellation -----------
+
+def _tree_worker(layouts, task, user, seed, out_q, stop) -> None:
+    from ..batch import evaluate_tree
+    try:
+        import torch
+        torch.set_num_threads(1)
+    except ImportError:
+        pass
+
+    # evaluate_tree returns its results at the end, so run it one (first, second button)
+    # group at a time: results stream back every <= 16 layouts, at the price of
+    # re-simulating the rest -> first-button segment once per group (about 6 % more).
+    groups: dict = {}
+    for lay in layouts:
+        groups.setdefault(lay[:2], []).append(lay)
+    try:
+        for group in groups.values():
+            if stop.is_set():
+                break
+            res = evaluate_tree(group, task, user, seed, cancel=stop)
+            for r in res.values():
+                out_q.put(("result", r))
+    except BaseException as exc:   # report, never hang the parent
+        out_q.put(("error", f"{type(exc).__name__}: {exc}"))
+    out_q.put(("done", None))
+
+
+def tree_map(layouts: list[tuple[int, ...]], task: str, user: str, seed: int,
+             on_result: Callable, cancel=None, workers: int | None = None) -> None:
+    """Evaluate one trial (seed) of each layout with ``studio.batch.evaluate_tree``.
+
+    Layouts are split by first button over ``workers`` processes (default: all cores),
+    as ``evaluate_tree_parallel`` does, but results stream back one layout at a time:
+    ``on_result(TrialResult)`` runs in this process after each, and ``cancel`` stops the
+    workers between layouts.
+    """
+    workers = workers or os.cpu_count() or 1
+    if mp.current_process().daemon:
+        workers = 1        # a daemonic process (e.g. a studio job) may not have children
+    groups: dict[int, list] = {}
+    for lay in layouts:
+        groups.setdefault(lay[0], []).append(lay)
+    if workers <= 1 or len(groups) <= 1:
+        from ..batch import evaluate_tree
+        # evaluate_tree visits layouts in sorted order; stream per first-two-button group.
+        sub: dict = {}
+        for lay in layouts:
+            sub.setdefault(lay[:2], []).append(lay)
+        for group in sub.values():
+            if cancel is not None and cancel.is_set():
+                return
+            for r in evaluate_tree(group, task, user, seed, cancel=cancel).values():
+                if cancel is not None and cancel.is_set():
+                    return
+                on_result(r)
+        return
+    ctx = mp.get_context("spawn")
+    # Balance: deal first-button groups round-robin by size.
+    shards: list[list] = [[] for _ in range(min(workers, len(groups)))]
+    for i, g in enumerate(sorted(groups.values(), key=len, reverse=True)):
+        shards[i % len(shards)].extend(g)
+    out_q = ctx.Queue()
+    stop = ctx.Event()
+    procs = [ctx.Process(target=_tree_worker, args=(s, task, user, seed, out_q, stop),
+                         daemon=True) for s in shards]
+    for p in procs:
+        p.start()
+    running, error = len(procs), None
+    try:
+        while running:
+            if cancel is not None and cancel.is_set():
+                stop.set()
+            try:
+                kind, payload = out_q.get(timeout=0.2)
+            except queue.Empty:
+                if not any(p.is_alive() for p in procs):
+                    break
+                continue
+            if kind == "done":
+                running -= 1
+            elif kind == "error":
+                error = payload
+                stop.set()
+            elif not stop.is_set():
+                on_result(payload)
+    finally:
+        stop.set()
+        for p in procs:
+            p.join(timeout=10)
+            if p.is_alive():
+                p.terminate()
+    if error is not None:
+        raise StudioError(f"a prefix-tree worker failed: {error}")

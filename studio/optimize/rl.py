@@ -1,0 +1,252 @@
+"""The UI agent (method section 3.4.4, appendix A.1): PPO proposing layouts.
+
+The agent is stable-baselines3 PPO on ``studio.ui_env.UILayoutEnv``. To fit the
+optimizer interface, ``learn()`` runs in a worker thread and the environment hands
+each proposed layout to ``suggest`` and waits for ``report``: the driver's objective
+then scores it (cached, budgeted, cancellable) like any other method's proposal.
+A layout with a repeated cell never leaves the environment (penalty, no simulation).
+
+Appendix A.1 and what this machine's budget changed (measured on a precomputed
+exhaustive table of the planner user, 5 seeds each; see docs/optimization.md):
+
+==================  ======================  ============================================
+parameter           method (A.1)            here
+==================  ======================  ============================================
+policy network      2 x 128, LeakyReLU      same (separate policy and value heads)
+features            LayerNorm, 64, LeakyReLU same
+learning rate       linear 1e-4 -> 1e-6     linear 3e-3 -> 1e-5: 1e-4 learns too slowly
+                                            for a budget of a few thousand rollouts
+gamma, GAE lambda   0, 0                    same (one-step episodes)
+total timesteps     1e6                     at most 40,000, and at most ``budget``
+                                            distinct simulated layouts
+parallel workers    12                      4 environments in one process (DummyVecEnv):
+                                            repeated layouts are cache hits, so worker
+                                            processes would only add overhead
+rollout steps       320 per worker          32 per environment (128 per update)
+batch size          960                     32
+target KL           0.05                    same
+duplicate penalty   "large"                 3 (three buttons): a penalty of 100 swamps
+                                            the effort differences after advantage
+                                            normalization and doubled the layouts
+                                            visited; reward -1 for five buttons
+==================  ======================  ============================================
+"""
+
+from __future__ import annotations
+
+import queue
+import threading
+from dataclasses import dataclass, asdict
+
+import numpy as np
+
+from .base import Optimizer
+from .objective import LayoutScore
+
+
+@dataclass(frozen=True)
+class UIAgentConfig:
+    """PPO settings of the UI agent (see the module docstring for the reasons)."""
+
+    n_envs: int = 4
+    n_steps: int = 32
+    batch_size: int = 32
+    n_epochs: int = 10
+    learning_rate_start: float = 3e-3
+    learning_rate_end: float = 1e-5
+    gamma: float = 0.0
+    gae_lambda: float = 0.0
+    target_kl: float = 0.05
+    clip_range: float = 0.2
+    ent_coef: float = 0.0
+    hidden: int = 128
+    layer_norm_features: bool = False
+    features: int = 64
+    total_timesteps: int = 60_000
+    duplicate_penalty_three: float = 3.0
+    patience: int = 1_000
+
+
+class _Stop(Exception):
+    """Raised inside the learner thread to end ``learn()`` early."""
+
+
+def _converged_callback(agent: "UIAgent", patience: int):
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    class Converged(BaseCallback):
+        """Stops ``learn()`` when ``patience`` timesteps brought no new layout."""
+
+        converged = False
+
+        def _on_step(self) -> bool:
+            if self.num_timesteps - agent._last_new_step >= patience:
+                self.converged = True
+                return False
+            return True
+
+    return Converged()
+
+
+def _features_extractor():
+    import torch
+    from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
+
+    class LayerNormExtractor(BaseFeaturesExtractor):
+        """Appendix A.1's feature extractor: LayerNorm, then Linear to 64, LeakyReLU."""
+
+        def __init__(self, observation_space, features_dim: int = 64):
+            super().__init__(observation_space, features_dim)
+            n = int(np.prod(observation_space.shape))
+            self.net = torch.nn.Sequential(torch.nn.LayerNorm(n), torch.nn.Linear(n, features_dim),
+                                           torch.nn.LeakyReLU())
+
+        def forward(self, obs):
+            return self.net(obs)
+
+    return LayerNormExtractor
+
+
+def build_ppo(env, seed: int, cfg: UIAgentConfig):
+    """SB3 PPO with the UI agent's network and schedule, on ``env`` (a VecEnv)."""
+    import torch
+    from stable_baselines3 import PPO
+
+    torch.set_num_threads(1)
+    lr0, lr1 = cfg.learning_rate_start, cfg.learning_rate_end
+    policy_kwargs = dict(net_arch=dict(pi=[cfg.hidden, cfg.hidden], vf=[cfg.hidden, cfg.hidden]),
+                         activation_fn=torch.nn.LeakyReLU)
+    if cfg.layer_norm_features:
+        policy_kwargs.update(features_extractor_class=_features_extractor(),
+                             features_extractor_kwargs=dict(features_dim=cfg.features))
+    return PPO("MlpPolicy", env, learning_rate=lambda p: lr1 + (lr0 - lr1) * p,
+               n_steps=cfg.n_steps, batch_size=cfg.batch_size, n_epochs=cfg.n_epochs,
+               gamma=cfg.gamma, gae_lambda=cfg.gae_lambda, target_kl=cfg.target_kl,
+               clip_range=cfg.clip_range, ent_coef=cfg.ent_coef, policy_kwargs=policy_kwargs,
+               seed=seed, verbose=0, device="cpu")
+
+
+class UIAgent(Optimizer):
+    """PPO's proposals, one layout at a time, through the suggest/report interface."""
+
+    name = "rl"
+    default_budget = 2000
+
+    def __init__(self, config: UIAgentConfig = UIAgentConfig()):
+        super().__init__()
+        self.cfg = config
+        self._thread: threading.Thread | None = None
+        self.timesteps = 0
+        self.restarts = 0
+        self._seen: set = set()
+        self._last_new_step = 0
+        self._run_steps = 0
+
+    def configure(self, space, budget, seed) -> None:
+        super().configure(space, budget, seed)
+        from stable_baselines3.common.vec_env import DummyVecEnv
+
+        from ..ui_env import UILayoutEnv
+
+        self._to_driver: queue.Queue = queue.Queue()
+        self._to_agent: queue.Queue = queue.Queue()
+        self._closing = False
+        penalty = self.cfg.duplicate_penalty_three
+        self.envs = [UILayoutEnv(self._handoff, n_buttons=space.n_buttons,
+                                 duplicate_penalty=penalty) for _ in range(self.cfg.n_envs)]
+        env_iter = iter(self.envs)
+        self.vec = DummyVecEnv([lambda: next(env_iter) for _ in self.envs])
+        self.vec.seed(seed)
+        self.model = build_ppo(self.vec, seed, self.cfg)
+        self._done_steps = 0
+        self.runs: list[dict] = []
+        self._thread = threading.Thread(target=self._learn, name="ui-agent-ppo", daemon=True)
+        self._thread.start()
+
+    # -- the learner thread -------------------------------------------------------------
+    def _handoff(self, layout: tuple[int, ...]) -> LayoutScore:
+        """Called by the env (learner thread): ask the driver to score ``layout``."""
+        self._to_driver.put(("layout", tuple(layout)))
+        kind, payload = self._to_agent.get()
+        if kind == "stop":
+            raise _Stop()
+        if payload.layout not in self._seen:
+            self._seen.add(payload.layout)
+            self._last_new_step = self.model.num_timesteps
+        return payload
+
+    def _learn(self) -> None:
+        """PPO until ``total_timesteps``; a policy that stopped finding new layouts for
+        ``patience`` steps has converged, and a fresh one (next seed) starts, sharing
+        the objective's cache, for the timesteps that remain."""
+        try:
+            remaining = self.cfg.total_timesteps
+            while remaining >= self.cfg.n_envs * self.cfg.n_steps:
+                self._last_new_step = 0
+                cb = _converged_callback(self, self.cfg.patience)
+                seen_before = len(self._seen)
+                try:
+                    self.model.learn(total_timesteps=remaining, callback=cb)
+                finally:
+                    self._done_steps += int(self.model.num_timesteps)
+                    self.runs.append({"timesteps": int(self.model.num_timesteps),
+                                      "new_layouts": len(self._seen) - seen_before,
+                                      "converged": bool(cb.converged),
+                                      "policy_layout": list(self.policy_layout())})
+                remaining -= int(self.model.num_timesteps)
+                if not cb.converged:
+                    break
+                self.restarts += 1
+                self.model = build_ppo(self.vec, self.seed + 7919 * self.restarts, self.cfg)
+        except _Stop:
+            pass
+        except BaseException as exc:  # surfaced to the driver by suggest()
+            self._to_driver.put(("error", exc))
+            return
+        self._to_driver.put(("done", None))
+
+    # -- the optimizer interface --------------------------------------------------------
+    def suggest(self, max_n: int = 1) -> list[tuple[int, ...]]:
+        kind, payload = self._to_driver.get()
+        if kind == "layout":
+            return [payload]
+        if kind == "error":
+            raise payload
+        return []
+
+    def report(self, layout, score: LayoutScore) -> None:
+        super().report(layout, score)
+        self._to_agent.put(("score", score))
+
+    def close(self) -> None:
+        if self._thread is None:
+            return
+        self._to_agent.put(("stop", None))
+        # Drain until the learner ends: it may be mid-rollout asking for more layouts.
+        while self._thread.is_alive():
+            try:
+                kind, _ = self._to_driver.get(timeout=0.1)
+            except queue.Empty:
+                continue
+            if kind == "layout":
+                self._to_agent.put(("stop", None))
+        self._thread.join()
+        self._thread = None
+        self.timesteps = self._done_steps
+
+    def policy_layout(self) -> tuple[int, ...]:
+        """The final policy's most likely layout, from the static layout's observation."""
+        from ..ui_env import UILayoutEnv
+        env = UILayoutEnv(lambda lay: None, n_buttons=self.space.n_buttons)
+        obs, _ = env.reset(seed=0)
+        action, _ = self.model.predict(obs, deterministic=True)
+        return tuple(int(c) for c in action)
+
+    def extra(self) -> dict:
+        """Timesteps, restarts, and each PPO run's final (most likely) layout."""
+        out = {"timesteps": self.timesteps, "restarts": self.restarts, "ppo": asdict(self.cfg),
+               "runs": self.runs}
+        converged = [r for r in self.runs if r["converged"]] or self.runs
+        if converged:
+            out["policy_layout"] = converged[-1]["policy_layout"]
+        return out
