@@ -675,6 +675,11 @@ class StudioApp:
                 row["bar"].color = {"done": "green", "failed": "red", "cancelled": "gray",
                                     "interrupted": "orange"}.get(job.status, "blue")
                 row["md"].content = _job_markdown(job, live)
+                actions = (("Cancel",) if live and job.status not in FINAL else ()) + \
+                    (("Load best", "Save best") if job.best_layout is not None else ())
+                if actions:
+                    row["group"].options = actions
+                row["group"].visible = bool(actions)
                 if job.kind == "compare" and job.status == "done" and job.id == self.state.compare_job \
                         and self._compare_shown != job.id:
                     self._show_compare(job)
