@@ -24,7 +24,9 @@ playwright_sync = pytest.importorskip("playwright.sync_api")
 
 from studio.app.screenshots import CHROMIUM_ARGS, VIEWPORT  # noqa: E402
 from studio.app.server import StudioApp  # noqa: E402
+from studio.app.sessions import export_text  # noqa: E402
 from studio.app.view import project  # noqa: E402
+from studio.geometry import Layout  # noqa: E402
 
 ARTIFACTS = Path(__file__).resolve().parents[1] / "test-artifacts"
 LOAD_TIMEOUT_MS = 90_000
@@ -306,6 +308,23 @@ def test_a_saved_session_survives_a_server_restart(browser, tmp_path):
             s.tab("Layout")
             s.page.get_by_text("layout 0,9,10 ·").wait_for(timeout=30_000)
             assert s.page.get_by_label("Button 1 cell", exact=True).input_value() == "0"
+            # Import through the file picker: a malformed file is refused, a good one loads.
+            s.tab("Sessions")
+            bad, good = tmp_path / "bad.json", tmp_path / "good.json"
+            bad.write_text('{"format": "fatigue-studio-layout", "version": 1, "cells": [1, 1, 2]}')
+            good.write_text(export_text(Layout((5, 11, 17)), "three", "right column"))
+            for path in (bad, good):
+                with s.page.expect_file_chooser() as chooser:
+                    s.page.get_by_role("button", name="Import layout JSON").click()
+                chooser.value.set_files(str(path))
+                if path is bad:
+                    s.page.get_by_text("Import refused: cell 1 is used twice", exact=False).wait_for(
+                        timeout=30_000)
+                    assert app.state.layout.cells == (0, 9, 10)
+            s.page.get_by_text("Imported 'right column'", exact=False).wait_for(timeout=30_000)
+            assert [d.name for d in app.store.list_designs()] == ["restart check"]
+            s.tab("Layout")
+            s.page.get_by_text("layout 5,11,17 ·").wait_for(timeout=30_000)
     finally:
         s.close()
         app.stop()

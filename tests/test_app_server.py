@@ -131,6 +131,12 @@ def test_five_button_task(app):
     assert len(app.state.layout) == 5 and app.state.layout.cells[:3] == (8, 9, 10)
     assert len(app.state.evaluation.per_button) == 5
     assert all(dd.visible for dd in app.dd_cells)
+    rp = app.state.replay
+    assert rp.task == "five" and rp.layout == app.state.layout.cells
+    assert len(rp.press_steps) == 9 and all(v.visible for v in app.view._buttons)
+    app.seek(rp.duration / 2)
+    states = app._button_states()
+    assert len(states) == 5 and "active" in states and "pressed" in states
     app.set_task("three")
     assert app.wait_idle()
     assert not app.dd_cells[3].visible and app.state.layout.cells == (8, 9, 10)
