@@ -24,6 +24,7 @@ playwright_sync = pytest.importorskip("playwright.sync_api")
 
 from studio.app.screenshots import CHROMIUM_ARGS, VIEWPORT  # noqa: E402
 from studio.app.server import StudioApp  # noqa: E402
+from studio.app.editing import layout_for_task  # noqa: E402
 from studio.app.sessions import export_text  # noqa: E402
 from studio.app.view import project  # noqa: E402
 from studio.geometry import Layout  # noqa: E402
@@ -187,6 +188,14 @@ def test_changing_a_buttons_cell_changes_the_effort(studio):
     page.get_by_role("button", name="Undo").click()
     page.get_by_text("layout 2,9,10 ·").wait_for(timeout=30_000)
     assert studio.effort() == after_pick
+    # The five-button task keeps the first three cells and shows two more pickers.
+    five = layout_for_task(Layout((2, 9, 10)), "five")
+    studio.select("Task", "five")
+    page.get_by_text(f"layout {five} ·").wait_for(timeout=30_000)
+    assert page.get_by_label("Button 5 cell", exact=True).input_value() == str(five.cells[4])
+    assert page.locator("table tr").count() >= 6          # header + F_1 ... F_5
+    studio.select("Task", "three")
+    page.get_by_text("layout 2,9,10 ·").wait_for(timeout=30_000)
 
 
 def test_an_invalid_drop_is_refused(studio):

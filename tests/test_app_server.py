@@ -275,6 +275,10 @@ def test_rl_replay_or_a_clear_message(app):
         wait_for(lambda: app.state.replay is not None and app.state.replay.user == "rl", 120,
                  "the RL replay")
         assert "**rl** user on layout 8,9,10" in app.md_replay.content
+        # With the RL user chosen, a layout change replays the RL user on the new layout.
+        assert app.move(0, 2)
+        wait_for(lambda: app.state.replay.layout == (2, 9, 10), 120, "the new RL replay")
+        assert app.state.replay.user == "rl"
     else:
         wait_for(lambda: "not available" in app.md_replay.content, 60, "the RL message")
         assert expected in app.md_replay.content

@@ -76,7 +76,8 @@ class StudioApp:
         self._compare_shown: int | None = None
         self._design_boxes: dict[str, object] = {}
         self.eval_worker = Worker("studio-evaluate")
-        self.side_worker = Worker("studio-side")   # cost map and RL replays
+        self.side_worker = Worker("studio-replay")    # replays of other users (RL)
+        self.costmap_worker = Worker("studio-costmap")
         self._build_gui()
         self.server.on_client_connect(self._on_connect)
         self._threads = [threading.Thread(target=self._load_scene, name="studio-scene", daemon=True),
@@ -96,6 +97,7 @@ class StudioApp:
         self._threads[0].join(timeout=60.0)    # let the scene finish building first
         self.eval_worker.stop()
         self.side_worker.stop()
+        self.costmap_worker.stop()
         self.jobs.shutdown()
         try:
             with quiet_stdout():
@@ -158,6 +160,7 @@ class StudioApp:
             self.dd_task = gui.add_dropdown("Task", TASKS, initial_value=self.state.task,
                                             hint="three: buttons one after another; five: all "
                                                  "five shown, three seeded sequences")
+            self.dd_task.on_update(lambda ev: ev.client is not None and self.set_task(ev.target.value))
             self.dd_cells = []
             cells = [str(c) for c in range(CANVAS.n_cells)]
             for k in range(MAX_BUTTONS):
@@ -377,6 +380,8 @@ class StudioApp:
             self.md_effort.content = _effort_markdown(out)
             if st.replay_user == "planner":
                 self._set_replay(out.replay)
+            else:
+                self._request_replay(st.replay_user)
 
     def wait_idle(self, timeout: float = 30.0) -> bool:
         """True once the evaluation of the current layout is shown (for tests and the bench)."""
@@ -400,7 +405,7 @@ class StudioApp:
                     self.scene_ready.wait()
                     return costmap("planner", trials=1, seed=self.state.seed, scene=self.scene)
 
-                self.side_worker.submit(job, self._costmap_done)
+                self.costmap_worker.submit(job, self._costmap_done)
                 return
             self._draw_costmap()
 
@@ -563,11 +568,16 @@ class StudioApp:
         with self.lock:
             st = self.state
             st.replay_user = user
-            key = st.key
             if user == "planner":
-                if st.evaluation_key == key:
+                if st.evaluation_key == st.key:
                     self._request_evaluation()
                 return
+        self._request_replay(user)
+
+    def _request_replay(self, user: str) -> None:
+        """A rollout of ``user`` (not the planner) on the current layout, for the replay."""
+        with self.lock:
+            key = self.state.key
             self.md_replay.content = f"Simulating the {user} user..."
 
         def job():
