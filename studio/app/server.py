@@ -9,7 +9,6 @@ and the job poller all change it only through the methods here.
 from __future__ import annotations
 
 import ipaddress
-import json
 import re
 import signal
 import sys
@@ -19,7 +18,6 @@ import traceback
 import webbrowser
 from pathlib import Path
 
-import numpy as np
 
 from ..errors import StudioError
 from ..geometry import CANVAS, Layout
@@ -68,7 +66,6 @@ class StudioApp:
         setup_lighting(self.server)
         self.host = host
         self.port = self.server.get_port()
-        self._play_t = 0.0
         self._fig_dirty = False
         self._fig_base: dict = {}
         self._job_rows: dict[int, dict] = {}
@@ -438,7 +435,7 @@ class StudioApp:
         st.replay = replay
         st.playing = False
         st.frame = 0
-        self._play_t = 0.0
+        self.state.play_t = 0.0
         self._fig_base = {}
         if replay is None:
             return
@@ -460,9 +457,9 @@ class StudioApp:
             if st.replay is None:
                 return
             st.playing = False
-            self._play_t = min(max(float(t), 0.0), st.replay.duration)
-            st.frame = st.replay.frame_at(self._play_t)
-            self.sl_time.value = round(self._play_t, 2)
+            self.state.play_t = min(max(float(t), 0.0), st.replay.duration)
+            st.frame = st.replay.frame_at(self.state.play_t)
+            self.sl_time.value = round(self.state.play_t, 2)
             self._draw_frame()
             self._refresh_figures()
 
@@ -514,19 +511,19 @@ class StudioApp:
                 return
             if ev.target.value == "Play":
                 if st.frame >= st.replay.n - 1:
-                    st.frame, self._play_t = 0, 0.0
+                    st.frame, st.play_t = 0, 0.0
                 st.playing = True
             elif ev.target.value == "Pause":
                 st.playing = False
             else:
-                st.frame, self._play_t, st.playing = 0, 0.0, True
+                st.frame, st.play_t, st.playing = 0, 0.0, True
                 self._draw_frame()
 
     def play(self) -> None:
         with self.lock:
             if self.state.replay is not None:
                 if self.state.frame >= self.state.replay.n - 1:
-                    self.state.frame, self._play_t = 0, 0.0
+                    self.state.frame, self.state.play_t = 0, 0.0
                 self.state.playing = True
 
     def _on_scrub(self, ev) -> None:
@@ -537,8 +534,8 @@ class StudioApp:
             if st.replay is None:
                 return
             st.playing = False
-            self._play_t = float(ev.target.value)
-            frame = st.replay.frame_at(self._play_t)
+            self.state.play_t = float(ev.target.value)
+            frame = st.replay.frame_at(self.state.play_t)
             if frame != st.frame:
                 st.frame = frame
                 self._draw_frame()
@@ -608,14 +605,14 @@ class StudioApp:
                     if rp is None:
                         continue
                     if st.playing:
-                        self._play_t = min(self._play_t + dt * st.speed, rp.duration)
-                        frame = rp.frame_at(self._play_t)
+                        self.state.play_t = min(self.state.play_t + dt * st.speed, rp.duration)
+                        frame = rp.frame_at(self.state.play_t)
                         if frame != st.frame:
                             st.frame = frame
                             self._draw_frame()
                             self._fig_dirty = True
-                        self.sl_time.value = round(self._play_t, 2)
-                        if self._play_t >= rp.duration:
+                        self.sl_time.value = round(self.state.play_t, 2)
+                        if self.state.play_t >= rp.duration:
                             st.playing = False
                     if self._fig_dirty and (now - last_fig > FIGURE_EVERY_S or not st.playing):
                         self._refresh_figures()
@@ -651,8 +648,6 @@ class StudioApp:
                 traceback.print_exc()
 
     def _refresh_jobs(self) -> None:
-        import viser
-
         with self.lock:
             jobs = self.store.list_jobs()[:JOB_ROWS]
             keep = {j.id for j in jobs}

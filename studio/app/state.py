@@ -52,6 +52,7 @@ class StudioState:
     replay: Replay | None = None
     replay_error: str = ""
     frame: int = 0
+    play_t: float = 0.0                  # playhead, seconds into the replay
     playing: bool = False
     speed: float = 1.0
     colour_by: str = "activation"
