@@ -9,8 +9,11 @@ so 1e8 steps would take two days. What this module does instead, and why:
 1. **Warm start by behaviour cloning** (``studio.bc``): the planner user (IK,
    minimum-jerk path, inverse dynamics, static optimization; no training) labels
    every state that the env visits with its excitations; round 0 lets the planner
-   drive, later rounds let the cloned policy drive (DAgger), and after each round
-   the policy's tanh mean is fit to all labels by least squares.
+   drive; ``studio.bc.dagger`` can add rounds in which the cloned policy drives
+   (DAgger), but here one such round made the policy worse (see ``BC_SPLIT``), so
+   the default is one round of plain behaviour cloning: the policy's tanh mean is
+   fit to the planner's labels by least squares (30 epochs of Adam). Cost: the
+   planner's ~0.5 ms per step on top of physics.
 2. **PPO fine-tuning** of that policy on the method's reward (+5 per press,
    exp(-d) - 1, -0.01 C_eff). Changes from appendix A.2, each for the CPU budget:
    one env in a DummyVecEnv on one thread instead of 10 workers; n_steps 4000 and
@@ -22,7 +25,10 @@ so 1e8 steps would take two days. What this module does instead, and why:
    updates do not follow the advantages of an untrained critic); and 8 s episodes
    instead of 60 s (a curriculum towards the evaluation's case: every episode
    starts from rest with fresh muscles, then chains presses with fatigue carried
-   through). ``--episode-s 60`` restores the method's episode length.
+   through). ``--episode-s 60`` restores the method's episode length. A second
+   curriculum: after every cost-map evaluation, each cell's weight for new
+   targets becomes 1 + 4 (1 - its success), so the cells still missed (the
+   far top-left ones) are practised more.
 
 The policy is SB3's Gaussian actor-critic with 2 x 256 LeakyReLU layers (separate
 actor and critic) and a tanh on the action mean; SB3 clips the Gaussian sample to
@@ -84,10 +90,14 @@ LOG_STD_COLD = 0.0                        # SB3's default, for a run without war
 LR_COLD = 3e-4                            # SB3's default, for a run without warm start
 FINETUNE_EPISODE_S = 8.0
 DEFAULT_PPO_STEPS = 400_000
-DEFAULT_BC_STEPS = 100_000
-BC_SPLIT = (0.6, 0.4)                     # share of the BC steps per DAgger round
-BC_BETAS = (1.0, 0.5)                     # probability that the planner drives, per round
-CURRICULUM_GAIN = 4.0                     # cell weight = 1 + gain * (1 - its last eval success)
+DEFAULT_BC_STEPS = 60_000
+# One round: the planner drives all BC steps. A second DAgger round with the learner
+# driving half the steps (BC_SPLIT = (0.6, 0.4), BC_BETAS = (1.0, 0.5)) lowered the
+# cost-map success here from 0.94 to 0.72: the planner's labels depend on its own
+# clock and goal correction, which the policy cannot see, so off-path labels conflict.
+BC_SPLIT = (1.0,)                         # share of the BC steps per DAgger round
+BC_BETAS = (1.0,)                         # probability that the planner drives, per round
+CURRICULUM_GAIN = 8.0                     # cell weight = 1 + gain * (smoothed failure rate)
 BC_EPOCHS = 30
 EVAL_EVERY = 20_000                       # PPO steps between cost-map evaluations
 EVAL_TRIALS = 2                           # trials per cell in those evaluations
@@ -282,6 +292,7 @@ def _bc_stage(run: Run, model: PPO, bc_steps: int, seed: int, episode_s: float, 
             row["eval_success"], row["eval_cells"] = ev, cells
             run.state["bc_rounds"].append(row)
             run.state["bc_steps"] = row["steps"]
+            run.consider_best(model, ev, row["steps"])
             run.row("bc", row["steps"], row["quick_press_rate"], row["reward_per_step"], ev)
             _log(f"behaviour cloning round {row['round']}: {row['steps']} steps, planner drives "
                  f"{1 - row['learner_fraction']:.0%}, press<=4 s {row['quick_press_rate']:.2f}, "
@@ -294,16 +305,28 @@ def _bc_stage(run: Run, model: PPO, bc_steps: int, seed: int, episode_s: float, 
         dagger(model.policy, env, tuple(rounds), BC_BETAS, seed=seed, epochs=BC_EPOCHS,
                on_round=on_round, progress=progress)
     run.state["bc_wall_s"] = run.wall
-    run.consider_best(model, run.state["bc_rounds"][-1]["eval_success"], run.state["bc_steps"])
     run.state["phase"] = "ppo"
     model.save(run.last)
     run.save_state()
 
 
+def update_curriculum(state: dict, cells: list[float]) -> None:
+    """Fold one evaluation's per-cell success into the smoothed failure rates and weights."""
+    fail = np.asarray(state.get("cell_fail") or np.zeros(len(cells)))
+    fail = 0.5 * fail + 0.5 * (1.0 - np.asarray(cells))
+    state["cell_fail"] = fail.tolist()
+    state["cell_weights"] = (1.0 + CURRICULUM_GAIN * fail).tolist()
+
+
 def set_curriculum(model: PPO, run: Run, cells: list[float] | None) -> None:
-    """Show the cells that the last evaluation missed more often (remembered for --resume)."""
+    """Show the cells that evaluations missed more often (remembered for --resume).
+
+    Each cell's weight for new targets is 1 + 8 x its failure rate smoothed over
+    evaluations (each new evaluation counts half), so a cell that fails now and then
+    keeps being practised.
+    """
     if cells is not None:
-        run.state["cell_weights"] = [1.0 + CURRICULUM_GAIN * (1.0 - s) for s in cells]
+        update_curriculum(run.state, cells)
     w = run.state.get("cell_weights")
     if w is not None:
         model.get_env().env_method("set_cell_weights", w)
@@ -340,38 +363,59 @@ def _ppo_stage(run: Run, model: PPO, ppo_steps: int, warm: bool, bar_cls) -> PPO
     return model
 
 
-def _learning_curve_png(csv_path: Path, png_path: Path) -> None:
+def learning_curve_png(csv_path: Path, png_path: Path, baseline_csv: Path | None = None) -> None:
+    """Success and reward against control steps; ``baseline_csv``: a run without warm start."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    rows = list(csv.DictReader(csv_path.open()))
+    rows = list(csv.DictReader(Path(csv_path).open()))
     if not rows:
         return
-    fig, ax = plt.subplots(1, 2, figsize=(10, 3.6), dpi=110)
-    for phase, style in (("bc", "o-"), ("ppo-critic", "-"), ("ppo", "-")):
-        rs = [r for r in rows if r["phase"] == phase]
+    base = list(csv.DictReader(Path(baseline_csv).open())) if baseline_csv else []
+    fig, ax = plt.subplots(1, 2, figsize=(10.5, 3.8), dpi=110)
+    curves = [("BC", [r for r in rows if r["phase"] == "bc"], "o", "C0"),
+              ("PPO critic warm-up", [r for r in rows if r["phase"] == "ppo-critic"], "-", "C7"),
+              ("PPO fine-tuning", [r for r in rows if r["phase"] == "ppo"], "-", "C1"),
+              ("PPO without warm start", base, "-", "C3")]
+    for label, rs, style, colour in curves:
         if not rs:
             continue
         x = [int(r["steps"]) / 1e3 for r in rs]
-        ax[0].plot(x, [float(r["success_rate"]) for r in rs], style, ms=4, lw=1,
-                   label=f"{phase}: training targets")
+        ax[0].plot(x, [float(r["success_rate"]) for r in rs], style, color=colour, ms=5, lw=1,
+                   alpha=0.6, label=f"{label}: training targets")
         ev = [(int(r["steps"]) / 1e3, float(r["eval_success"])) for r in rs if r["eval_success"]]
         if ev:
-            ax[0].plot(*zip(*ev), "s--", ms=4, lw=1, label=f"{phase}: cost map (18 cells)")
-        ax[1].plot(x, [float(r["mean_reward"]) for r in rs], style, ms=4, lw=1, label=phase)
+            ax[0].plot(*zip(*ev), "s--", color=colour, ms=4, lw=1.2,
+                       label=f"{label}: cost map, 18 cells from rest")
+        ax[1].plot(x, [float(r["mean_reward"]) for r in rs], style, color=colour, ms=5, lw=1,
+                   label=label)
     ax[0].axhline(COMPETENT, color="grey", lw=0.8, ls=":")
-    ax[0].set(xlabel="control steps (thousands, BC data + PPO)", ylabel="press within 4 s",
-              ylim=(-0.02, 1.02), title="success")
-    ax[1].set(xlabel="control steps (thousands, BC data + PPO)", ylabel="reward per step",
-              title="mean reward")
-    ax[0].legend(fontsize=7)
-    ax[1].legend(fontsize=7)
+    ax[0].set(xlabel="control steps (thousands; BC data, then PPO)",
+              ylabel="fraction pressed within 4 s", ylim=(-0.02, 1.02), title="success")
+    ax[1].set(xlabel="control steps (thousands; BC data, then PPO)", ylabel="reward per step",
+              title="mean reward per 50 ms step")
+    ax[0].legend(fontsize=6.5, loc="lower right")
+    ax[1].legend(fontsize=6.5, loc="lower right")
     wall = float(rows[-1]["wall_s"])
-    fig.suptitle(f"Motion agent training ({wall / 60:.1f} min wall on one CPU core)", fontsize=10)
+    fig.suptitle(f"Motion agent training: {int(rows[-1]['steps']):,} control steps, "
+                 f"{wall / 60:.1f} min wall on one CPU core", fontsize=10)
     fig.tight_layout()
     fig.savefig(png_path)
     plt.close(fig)
+
+
+def ship_policy(model: PPO, path: Path) -> None:
+    """Save ``model`` for inference: the same weights, an empty optimizer state (a third the size).
+
+    The checkpoints in ``checkpoints/`` keep the optimizer for ``--resume``.
+    """
+    opt = model.policy.optimizer
+    model.policy.optimizer = type(opt)(model.policy.parameters(), **opt.defaults)
+    try:
+        model.save(path)
+    finally:
+        model.policy.optimizer = opt
 
 
 def _write_card(run: Run, seed: int, final_trials: int) -> dict:
@@ -384,9 +428,11 @@ def _write_card(run: Run, seed: int, final_trials: int) -> dict:
     policy_path = run.out / POLICY_FILE
     best = run.best if run.best.is_file() else run.last
     model = PPO.load(best, device="cpu")
-    model.save(policy_path)
+    ship_policy(model, policy_path)
     per_cell = cell_success(actor_of(model), final_trials, seed=0, scene=scene)
     st = run.state
+    update_curriculum(st, per_cell)          # a --resume practises what this misses
+    run.save_state()
     card = {
         "name": "motion_policy",
         "scene_hash": scene.hash,
@@ -454,7 +500,7 @@ def train(out: str | Path | None = None, ppo_steps: int = DEFAULT_PPO_STEPS,
             run.state["phase"] = "ppo"
     if run.state["phase"] == "ppo":
         model = _ppo_stage(run, model, ppo_steps, warm, Progress)
-    _learning_curve_png(run.csv, out / "learning_curve.png")
+    learning_curve_png(run.csv, out / "learning_curve.png")
     card = _write_card(run, seed, final_trials)
     _log(f"trained: {card['training_steps']['total']} steps in {card['wall_s']['total']:.0f} s; "
          f"cost-map success {card['mean_success']:.2f} (worst cell "

@@ -32,8 +32,8 @@ def test_tiny_training_run_writes_policy_card_curve_and_resumes(tmp_path):
     assert card["scene_hash"] == get_scene().hash and card["seed"] == 3
     assert len(card["per_cell_success"]) == 18
     rows = list(csv.DictReader((out / "learning_curve.csv").open()))
-    assert [r["phase"] for r in rows] == ["bc", "bc", "ppo"]
-    assert [int(r["steps"]) for r in rows] == [144, 240, 360]
+    assert [r["phase"] for r in rows] == ["bc", "ppo"]
+    assert [int(r["steps"]) for r in rows] == [240, 360]
     assert all(float(r["wall_s"]) > 0 for r in rows)
     assert "behaviour cloning" in r.stderr and "PPO" in r.stderr   # progress on stderr
 
@@ -47,7 +47,7 @@ def test_tiny_training_run_writes_policy_card_curve_and_resumes(tmp_path):
     card2 = json.loads((out / "motion_policy.json").read_text())
     assert card2["training_steps"]["ppo"] == 240 and card2["seed"] == 3
     rows2 = list(csv.DictReader((out / "learning_curve.csv").open()))
-    assert rows2[:3] == rows and rows2[-1]["phase"] == "ppo" and int(rows2[-1]["steps"]) == 480
+    assert rows2[:2] == rows and rows2[-1]["phase"] == "ppo" and int(rows2[-1]["steps"]) == 480
 
 
 def test_resume_without_a_checkpoint_is_one_line(tmp_path):
