@@ -18,9 +18,8 @@ import pytest
 
 CHROMIUM = "/usr/bin/chromium"
 if not os.path.exists(CHROMIUM):
-    pytest.skip("Debian's chromium is not installed (apt-get install chromium)",
-                allow_module_level=True)
-playwright_sync = pytest.importorskip("playwright.sync_api")
+    raise RuntimeError("Debian's chromium is not installed: apt-get install -y chromium")
+import playwright.sync_api as playwright_sync  # noqa: E402
 
 from studio.app.screenshots import CHROMIUM_ARGS, VIEWPORT  # noqa: E402
 from studio.app.server import StudioApp  # noqa: E402
@@ -250,9 +249,6 @@ def test_a_replay_plays(studio):
 
 
 def test_a_small_job_completes_and_its_result_loads(studio):
-    optimize = pytest.importorskip("studio.optimize", reason="optimizers not built yet")
-    if not hasattr(optimize, "run_optimization"):
-        pytest.skip("studio.optimize has no run_optimization yet")
     app, page = studio.app, studio.page
     studio.tab("Jobs")
     studio.select("Method", "random")

@@ -232,10 +232,6 @@ def test_compare_job_runs_in_the_background(app):
 
 
 def test_optimization_job_progress_cancel_and_load(app):
-    optimize = pytest.importorskip("studio.optimize", reason="optimizers not built yet")
-    if not hasattr(optimize, "run_optimization"):
-        pytest.skip("studio.optimize has no run_optimization yet")
-
     job = app.start_job("random", 3, 5)
     wait_for(lambda: app.store.get_job(job).status in ("done", "failed"), 180, "the job to end")
     j = app.store.get_job(job)
@@ -261,27 +257,15 @@ def test_optimization_job_progress_cancel_and_load(app):
     assert app.store.get_job(long_job).progress < 1.0
 
 
-def test_rl_replay_or_a_clear_message(app):
-    """The RL user replays when a trained policy is present; otherwise its error is shown."""
-    from studio.evaluation import UserError, get_user
-
-    try:
-        get_user("rl", app.scene)
-        expected = None
-    except UserError as exc:
-        expected = str(exc)
+def test_rl_replay_with_the_shipped_policy(app):
+    """The RL user (the policy shipped in models/) replays and follows layout changes."""
     app.dd_user.value = "rl"
-    if expected is None:
-        wait_for(lambda: app.state.replay is not None and app.state.replay.user == "rl", 120,
-                 "the RL replay")
-        assert "**rl** user on layout 8,9,10" in app.md_replay.content
-        # With the RL user chosen, a layout change replays the RL user on the new layout.
-        assert app.move(0, 2)
-        wait_for(lambda: app.state.replay.layout == (2, 9, 10), 120, "the new RL replay")
-        assert app.state.replay.user == "rl"
-    else:
-        wait_for(lambda: "not available" in app.md_replay.content, 60, "the RL message")
-        assert expected in app.md_replay.content
-        assert app.state.replay.user == "planner"      # the planner's replay stays
+    wait_for(lambda: app.state.replay is not None and app.state.replay.user == "rl", 120,
+             "the RL replay")
+    assert "**rl** user on layout 8,9,10" in app.md_replay.content
+    # With the RL user chosen, a layout change replays the RL user on the new layout.
+    assert app.move(0, 2)
+    wait_for(lambda: app.state.replay.layout == (2, 9, 10), 120, "the new RL replay")
+    assert app.state.replay.user == "rl"
     app.dd_user.value = "planner"
     wait_for(lambda: app.state.replay.user == "planner", 60, "the planner replay")

@@ -17,8 +17,6 @@ from studio.rl_user import CARD_FILE, POLICY_FILE, file_hash, load_rl_user
 from studio.scene import get_scene
 
 SHIPPED = Path(__file__).resolve().parent.parent / "models"
-needs_policy = pytest.mark.skipif(not (SHIPPED / POLICY_FILE).is_file(),
-                                  reason="no shipped policy in models/")
 
 
 def _cli(*args, env=None):
@@ -26,7 +24,6 @@ def _cli(*args, env=None):
                           env={**os.environ, **(env or {})}, timeout=300)
 
 
-@needs_policy
 def test_shipped_policy_loads_with_its_card():
     scene = get_scene()
     user = load_rl_user(scene)
@@ -39,7 +36,6 @@ def test_shipped_policy_loads_with_its_card():
     assert card["observation_layout"]["size"] == 52
 
 
-@needs_policy
 def test_numpy_actor_matches_the_torch_policy():
     import torch
     from stable_baselines3 import PPO
@@ -55,7 +51,6 @@ def test_numpy_actor_matches_the_torch_policy():
     np.testing.assert_allclose(np.broadcast_to(user.policy.std, std.shape), std, rtol=1e-5)
 
 
-@needs_policy
 def test_rl_user_presses_seeded_and_stochastic():
     a = evaluate("8,9,10", user="rl", trials=3, seed=0)
     b = evaluate("8,9,10", user="rl", trials=3, seed=0)
@@ -64,7 +59,6 @@ def test_rl_user_presses_seeded_and_stochastic():
     assert a.press_rate >= 0.8
 
 
-@needs_policy
 def test_rl_costmap_presses_most_cells():
     cells = costmap("rl", trials=1, seed=0)
     assert np.mean([c.success_rate for c in cells]) >= 0.8
@@ -76,7 +70,6 @@ def test_missing_policy_is_a_user_error_naming_the_command(tmp_path):
     assert "\n" not in str(exc.value)
 
 
-@needs_policy
 def test_stale_scene_hash_is_a_user_error(tmp_path):
     shutil.copy(SHIPPED / POLICY_FILE, tmp_path / POLICY_FILE)
     card = json.loads((SHIPPED / CARD_FILE).read_text())
@@ -90,8 +83,6 @@ def test_stale_scene_hash_is_a_user_error(tmp_path):
 @pytest.mark.parametrize("broken", ["missing", "stale"])
 def test_cli_exits_2_with_one_line(tmp_path, broken):
     if broken == "stale":
-        if not (SHIPPED / POLICY_FILE).is_file():
-            pytest.skip("no shipped policy")
         shutil.copy(SHIPPED / POLICY_FILE, tmp_path / POLICY_FILE)
         card = json.loads((SHIPPED / CARD_FILE).read_text())
         card["scene_hash"] = "ffffffffffffffff"
