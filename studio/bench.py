@@ -128,7 +128,12 @@ def run_bench(repeats: int = 5) -> tuple[dict, str]:
             lines.append(f"{label}: not measured ({out[key]['error']})")
             continue
         out[key] = value
-        shown = value.get("median", value) if isinstance(value, dict) else value
+        if isinstance(value, dict):
+            main = next((k for k in ("median", "layouts_per_s", "seconds_per_iteration", "seconds")
+                         if k in value), None)
+            shown = value[main] if main else value
+        else:
+            shown = value
         lines.append(f"{label}: {shown:.4g}" if isinstance(shown, (int, float)) else f"{label}: {shown}")
     rl_trial = _optional("studio.rl_user", "load_rl_user")
     if rl_trial is not None:
