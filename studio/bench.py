@@ -43,6 +43,20 @@ def physics_steps_per_s(steps: int = 5000, repeats: int = 5) -> dict:
     return _stats(rates)
 
 
+def _step_worker(steps: int) -> float:
+    return physics_steps_per_s(steps=steps, repeats=1)["median"]
+
+
+def physics_all_cores(steps: int = 20000) -> dict:
+    """The physics ceiling of the machine: one stepping process per core, rates summed."""
+    import multiprocessing as mp
+
+    n = os.cpu_count() or 1
+    with mp.get_context("spawn").Pool(n) as pool:
+        rates = pool.map(_step_worker, [steps] * n)
+    return {"processes": n, "steps_per_s": float(sum(rates)), "per_process": rates}
+
+
 def planner_trial(repeats: int = 5) -> tuple[dict, int]:
     """Wall time of one three-button planner trial on 8,9,10, and its physics steps."""
     scene = get_scene()
@@ -71,6 +85,7 @@ def run_bench(repeats: int = 5) -> tuple[dict, str]:
     trial, trial_steps = planner_trial(repeats)
     raw_s = trial_steps / physics["median"]
     ratio = trial["median"] / raw_s
+    ceiling = physics_all_cores()
     t0 = time.perf_counter()
     cells = costmap("planner", trials=1)
     costmap_s = time.perf_counter() - t0
@@ -83,6 +98,7 @@ def run_bench(repeats: int = 5) -> tuple[dict, str]:
         "planner_trial_s_spread": trial,
         "planner_trial_physics_steps": trial_steps,
         "planner_overhead_ratio": ratio,
+        "physics_steps_per_s_all_cores": ceiling,
         "costmap_18_cells_s": costmap_s,
         "costmap_success": float(np.mean([c.success_rate for c in cells])),
     }
@@ -91,6 +107,8 @@ def run_bench(repeats: int = 5) -> tuple[dict, str]:
         f"{physics['repeats']} repeats of 5,000 steps)",
         f"planner trial (8,9,10): {trial['median'] * 1e3:.1f} ms (min {trial['min'] * 1e3:.1f}, max "
         f"{trial['max'] * 1e3:.1f}) for {trial_steps:,} physics steps = {ratio:.2f}x raw stepping",
+        f"physics ceiling, {ceiling['processes']} processes: {ceiling['steps_per_s']:,.0f} mj_step/s "
+        f"in all (= {ceiling['steps_per_s'] / 25:,.0f} control steps/s of 50 ms)",
         f"cost map, 18 cells x 1 trial: {costmap_s:.2f} s",
     ]
 
