@@ -1,12 +1,32 @@
 """Bayesian optimization with Ax (method section 3.5): 15 Sobol layouts, then BO.
 
-A layout is encoded as one unordered integer choice parameter per button
-(``button_1`` ... ``button_n``, values 0-17), so Ax models each button's cell as a
-category; the objective is ``effort`` (mean F, minimized). A suggestion that puts
-two buttons in one cell is told the duplicate penalty without a simulation, as
-the method penalizes ill-formed layouts. Ax may suggest a layout it has already
-seen; the objective's cache answers it for free. Every Ax trial counts as an
-iteration; ``evaluations`` counts distinct simulated layouts.
+A layout is encoded as one integer parameter per button (``button_1`` ...
+``button_n``, range 0-17, the row-major cell number); the objective is ``effort``
+(mean F, minimized). A suggestion that puts two buttons in one cell is told the
+duplicate penalty (100, as a failed press) without a simulation, as the method
+penalizes ill-formed layouts. Ax may suggest a layout it has already seen; the
+objective's cache answers it for free. Every Ax trial counts as an iteration;
+``evaluations`` counts distinct simulated layouts.
+
+Ax's ``Client`` runs the workflow (configure_experiment, configure_optimization,
+get_next_trials / complete_trial, get_best_parameterization). Measured here for
+three buttons (planner user, the exhaustive table replayed, 265 trials, one core
+shared with other work):
+
+=====================================  ===========  ==========  =========
+generation strategy                    s / trial    total       gap
+=====================================  ===========  ==========  =========
+Ax "fast" default (qLogNEI), integers  0.4 -> 7.2   1,021 s     6.4 %
+same, analytic LogEI (the default)     0.1 -> 0.3   58 s        5.5 %
+same, qLogEI                           0.1 -> 0.7   135 s       5.5 %
+LogEI, unordered choice parameters     2 -> 9       > 1,500 s   14 %
+=====================================  ===========  ==========  =========
+
+so the default keeps Ax's dispatcher ("fast": Sobol, then MBM with Ax's default
+GP) and swaps only the acquisition function for analytic LogEI, which lets the
+method's 265 trials finish in about a minute of Ax time; the objective is
+deterministic for a seed, so the noisy variant buys nothing here.
+``AxBO(acquisition="default")`` and ``AxBO(encoding="choice")`` keep the others.
 """
 
 from __future__ import annotations
@@ -26,7 +46,12 @@ MAX_TRIALS_PER_EVALUATION = 3
 
 
 def _quiet_ax() -> None:
-    for name in ("ax", "botorch", "gpytorch", "linear_operator"):
+    """Ax logs every trial at INFO through a handler on the 'ax' logger: keep stderr for
+    the progress bar (errors still show)."""
+    import ax  # noqa: F401  (installs the handler)
+    for handler in logging.getLogger("ax").handlers:
+        handler.setLevel(logging.ERROR)
+    for name in ("botorch", "gpytorch", "linear_operator"):
         logging.getLogger(name).setLevel(logging.ERROR)
     warnings.filterwarnings("ignore", module=r"(ax|botorch|gpytorch|linear_operator)(\.|$)")
 
@@ -38,25 +63,48 @@ class AxBO(Optimizer):
     name = "bo"
     default_budget = DEFAULT_SEARCH_BUDGET
 
+    def __init__(self, encoding: str = "int", acquisition: str = "logei"):
+        super().__init__()
+        if encoding not in ("int", "choice"):
+            raise ValueError(f"encoding {encoding!r}; expected 'int' or 'choice'")
+        if acquisition not in ("logei", "default"):
+            raise ValueError(f"acquisition {acquisition!r}; expected 'logei' or 'default'")
+        self.encoding, self.acquisition = encoding, acquisition
+
     def configure(self, space, budget, seed) -> None:
         super().configure(space, budget, seed)
         import torch
         torch.set_num_threads(1)
         _quiet_ax()
         from ax.api.client import Client
-        from ax.api.configs import ChoiceParameterConfig
+        from ax.api.configs import ChoiceParameterConfig, RangeParameterConfig
 
         self.names = [f"button_{i + 1}" for i in range(space.n_buttons)]
+        if self.encoding == "int":
+            params = [RangeParameterConfig(name=n, bounds=(0, space.n_cells - 1),
+                                           parameter_type="int") for n in self.names]
+        else:
+            params = [ChoiceParameterConfig(name=n, values=list(range(space.n_cells)),
+                                            parameter_type="int", is_ordered=False)
+                      for n in self.names]
         self.client = Client(random_seed=seed)
-        self.client.configure_experiment(
-            parameters=[ChoiceParameterConfig(name=n, values=list(range(space.n_cells)),
-                                              parameter_type="int", is_ordered=False)
-                        for n in self.names],
-            name="fatigue_layout")
+        self.client.configure_experiment(parameters=params, name="fatigue_layout")
         self.client.configure_optimization(objective="-effort")
-        self.client.configure_generation_strategy(
-            method="fast", initialization_budget=min(SOBOL_TRIALS, budget),
-            initialization_random_seed=seed, initialize_with_center=False)
+        if self.acquisition == "default":
+            self.client.configure_generation_strategy(
+                method="fast", initialization_budget=min(SOBOL_TRIALS, budget),
+                initialization_random_seed=seed, initialize_with_center=False)
+        else:
+            # Ax's own dispatcher ("fast": Sobol, then MBM with Ax's default GP), with
+            # analytic LogEI in place of the default qLogNEI (see the module docstring).
+            from ax.api.utils.generation_strategy_dispatch import choose_generation_strategy
+            from ax.api.utils.structs import GenerationStrategyDispatchStruct
+            from botorch.acquisition.analytic import LogExpectedImprovement
+            self.client.set_generation_strategy(choose_generation_strategy(
+                GenerationStrategyDispatchStruct(
+                    method="fast", initialization_budget=min(SOBOL_TRIALS, budget),
+                    initialization_random_seed=seed, initialize_with_center=False),
+                botorch_acqf_class=LogExpectedImprovement))
         self.pending: dict[tuple[int, ...], list[int]] = {}
         self.trials = 0
         self.invalid = 0
@@ -101,7 +149,7 @@ class AxBO(Optimizer):
     def extra(self) -> dict:
         sobol = self.gen_seconds[:SOBOL_TRIALS]
         bo = self.gen_seconds[SOBOL_TRIALS:]
-        out = {"trials": self.trials, "sobol_trials": min(self.trials, SOBOL_TRIALS),
+        out = {"encoding": self.encoding, "acquisition": self.acquisition, "trials": self.trials, "sobol_trials": min(self.trials, SOBOL_TRIALS),
                "invalid_trials": self.invalid, "repeated_trials": self.repeated,
                "ax_seconds": sum(self.gen_seconds),
                "ax_seconds_per_bo_iteration": (sum(bo) / len(bo)) if bo else None,

@@ -9,7 +9,8 @@
    two buttons' cells and every move of one button to a free cell, most promising
    first by the cost map's estimate (sum over moved buttons of frequency x cell
    cost change); take the first that lowers F. At a local optimum, perturb the best
-   layout with two random moves and continue, until the budget is spent.
+   layout by 2-4 random moves and descend again (iterated local search), until the
+   budget is spent.
 """
 
 from __future__ import annotations
@@ -48,7 +49,8 @@ class FrequencyHeuristic(Optimizer):
         self.current: tuple[int, ...] | None = None
         self.current_effort = float("inf")
         self.tried: set = set()
-        self.known: dict[tuple[int, ...], float] = {}
+        self.phase: dict[tuple[int, ...], float] = {}   # scored in the current descent
+        self.stale = 0
         self.queue: list[tuple[int, ...]] = [self.start]
         self.restarts = 0
         self.local_optima: list[list[int]] = []
@@ -71,9 +73,9 @@ class FrequencyHeuristic(Optimizer):
         out.sort(key=lambda t: t[0])
         return [lay for _, lay in out]
 
-    def _perturb(self, layout: tuple[int, ...]) -> tuple[int, ...]:
+    def _perturb(self, layout: tuple[int, ...], moves: int) -> tuple[int, ...]:
         lay = list(layout)
-        for _ in range(2):
+        for _ in range(moves):
             i = int(self.rng.integers(len(lay)))
             free = [c for c in range(self.space.n_cells) if c not in lay]
             lay[i] = int(self.rng.choice(free))
@@ -84,24 +86,29 @@ class FrequencyHeuristic(Optimizer):
         while not self.queue:
             base = self.current if self.current is not None else self.start
             nbrs = self._neighbours(base)
-            # A neighbour scored earlier (from another base) that beats this one: move.
-            better = [lay for lay in nbrs if self.known.get(lay, np.inf) < self.current_effort]
+            # A neighbour scored earlier in this descent that beats this one: move there.
+            better = [lay for lay in nbrs if self.phase.get(lay, np.inf) < self.current_effort]
             if better:
-                self.current = min(better, key=self.known.get)
-                self.current_effort = self.known[self.current]
+                self.current = min(better, key=self.phase.get)
+                self.current_effort = self.phase[self.current]
                 continue
             nbrs = [lay for lay in nbrs if lay not in self.tried]
             if nbrs:
                 self.queue = nbrs
                 break
-            # Local optimum with every neighbour tried: restart near the best layout.
-            self.local_optima.append(list(self.best()[0] or base))
+            # A local optimum: every neighbour is scored and none is better. Iterated
+            # local search: perturb the best layout by 2-4 random moves (more after each
+            # descent that found nothing better) and descend again from there.
+            self.local_optima.append([list(base), float(self.current_effort)])
+            improved = self.current_effort <= self.best()[1]
+            self.stale = 0 if improved else self.stale + 1
             self.restarts += 1
-            for _ in range(100):
-                cand = self._perturb(self.best()[0] or base)
+            anchor = self.best()[0] or base
+            for _ in range(1000):
+                cand = self._perturb(anchor, 2 + self.stale % 3)
                 if cand not in self.tried:
                     break
-            self.current, self.current_effort = None, float("inf")
+            self.current, self.current_effort, self.phase = None, float("inf"), {}
             self.queue = [cand]
         lay = self.queue.pop(0)
         self.tried.add(lay)
@@ -109,7 +116,7 @@ class FrequencyHeuristic(Optimizer):
 
     def report(self, layout, score: LayoutScore) -> None:
         super().report(layout, score)
-        self.known[tuple(layout)] = score.effort
+        self.phase[tuple(layout)] = score.effort
         if score.valid and score.effort < self.current_effort:
             self.current, self.current_effort = tuple(layout), score.effort
             self.queue = []                     # first improvement: move there

@@ -236,7 +236,7 @@ class Objective:
 
     def _tree_done(self, result, per_seed: dict) -> None:
         rs = per_seed.pop(result.layout) + [result]
-        values = [_value_of_trial(r, self.user, self.effort_model) for r in rs]
+        values = [value_of_trial(r, self.user, self.effort_model) for r in rs]
         self._pending_store.extend(rs)
         if len(self._pending_store) >= 64 * self.trials:
             self._flush_store()
@@ -286,12 +286,14 @@ def score_of_values(layout: tuple[int, ...], values: list[dict],
                        frequencies, float(np.mean(success)))
 
 
-def _value_of_trial(result, user: str, effort_model: str) -> dict:
+def value_of_trial(result, user: str, effort_model: str = "3cc-r") -> dict:
+    """A ``batch.TrialResult`` in ``evaluation.trial_value``'s format (what the store keeps)."""
     efforts = result.efforts if effort_model == "3cc-r" else result.ce
-    return {"user": user, "buttons": list(result.buttons),
-            "cells": [result.layout[b] for b in result.buttons], "efforts": list(efforts),
-            "pressed": list(result.pressed), "required": result.n_required,
-            "completion_time": result.completion_time_s}
+    return {"user": user, "buttons": [int(b) for b in result.buttons],
+            "cells": [int(result.layout[b]) for b in result.buttons],
+            "efforts": [float(x) for x in efforts], "pressed": [bool(p) for p in result.pressed],
+            "required": int(result.n_required),
+            "completion_time": float(result.completion_time_s)}
 
 
 def _cached_eval():

@@ -8,40 +8,50 @@ COLOURS = {"exhaustive": "#444444", "rl": "#d62728", "bo": "#1f77b4", "random": 
            "heuristic": "#9467bd", "static": "#8c564b"}
 
 
+def _label(r: dict) -> str:
+    return f"{r['method']}: {r['wall_s']:.0f} s wall"
+
+
 def history_png(results: list[dict], path: str, optimum: float | None = None,
                 title: str | None = None) -> None:
-    """One panel per run, side by side, sharing the y axis: gap = best/optimum - 1 (%).
+    """One panel per run, side by side, sharing the y axis: gap = best / optimum - 1 (%).
 
-    results: ``OptimizeResult.to_json()`` dicts. optimum: default the exhaustive
-    run's best effort if one is among the results, else the best of all results.
+    results: ``OptimizeResult.to_json()`` dicts. A ``static`` result is drawn as a
+    dotted reference line in every panel instead of a panel of its own. optimum:
+    default the exhaustive run's best effort if one is among the results, else the
+    best of all results.
     """
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    static = [r for r in results if r["method"] == "static"]
+    runs = [r for r in results if r["method"] != "static"]
     if optimum is None:
-        ex = [r for r in results if r["method"] == "exhaustive"]
+        ex = [r for r in runs if r["method"] == "exhaustive"]
         optimum = ex[0]["best_effort"] if ex else min(r["best_effort"] for r in results)
-    fig, axes = plt.subplots(1, len(results), figsize=(3.3 * len(results), 3.4), dpi=120,
+    fig, axes = plt.subplots(1, len(runs), figsize=(3.2 * len(runs), 3.5), dpi=120,
                              sharey=True, squeeze=False)
-    for ax, r in zip(axes[0], results):
+    for ax, r in zip(axes[0], runs):
         h = np.asarray(r["history"], dtype=float)
         gap = 100.0 * (h / optimum - 1.0)
         x = np.arange(1, len(h) + 1)
-        colour = COLOURS.get(r["method"], "#333333")
-        ax.step(x, np.maximum(gap, 1e-3), where="post", color=colour, lw=1.8,
-                label=f"{r['method']}: {r['wall_s']:.0f} s wall")
-        ax.axhline(2.0, color="#999999", lw=0.8, ls="--")
+        ax.step(x, gap, where="post", color=COLOURS.get(r["method"], "#333333"), lw=1.8,
+                label=_label(r))
+        ax.axhline(2.0, color="#999999", lw=0.8, ls="--", label="2 % of the optimum")
+        for s in static:
+            ax.axhline(100.0 * (s["best_effort"] / optimum - 1.0), color=COLOURS["static"],
+                       lw=1.0, ls=":", label=f"static {','.join(map(str, s['best_layout']))}")
         ax.set_xscale("log")
-        ax.set_yscale("log")
+        ax.set_yscale("symlog", linthresh=1.0)
+        ax.set_ylim(bottom=0)
         ax.set_xlabel("evaluations (distinct layouts)")
         final = 100.0 * (r["best_effort"] / optimum - 1.0)
-        ax.set_title(f"{r['method']}: gap {final:.1f} % after {r['evaluations']}", fontsize=9)
-        ax.legend(loc="upper right", fontsize=8, frameon=False)
+        ax.set_title(f"{r['method']}: {final:.1f} % after {r['evaluations']:,}", fontsize=9)
+        ax.legend(loc="lower left", fontsize=7, frameon=False)
         ax.grid(True, which="both", alpha=0.2)
-    axes[0][0].set_ylabel("gap to the optimum (%) [2 % dashed]")
-    fig.suptitle(title or f"Best effort so far vs evaluations (optimum F = {optimum:.3f})",
-                 fontsize=10)
+    axes[0][0].set_ylabel("best effort so far: gap to the optimum (%)")
+    fig.suptitle(title or f"Effort gap vs evaluations (optimum F = {optimum:.3f})", fontsize=10)
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)

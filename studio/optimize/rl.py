@@ -130,7 +130,14 @@ class UIAgent(Optimizer):
     """PPO's proposals, one layout at a time, through the suggest/report interface."""
 
     name = "rl"
-    default_budget = 2000
+    default_budget = 2500
+
+    @classmethod
+    def default_budget_for(cls, n_buttons: int) -> int:
+        """Three buttons: 2,500 evaluations (replayed on the exhaustive table, 12 of 12
+        seeds reached the optimum within them); five buttons: 800 (a five-button
+        evaluation simulates three times as many presses)."""
+        return cls.default_budget if n_buttons == 3 else 800
 
     def __init__(self, config: UIAgentConfig = UIAgentConfig()):
         super().__init__()

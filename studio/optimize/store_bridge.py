@@ -13,16 +13,7 @@ from ..evaluation import get_user
 from ..geometry import Layout
 from ..scene import get_scene
 from ..task import Task
-
-
-def value_of_trial(result, user: str, effort_model: str = "3cc-r") -> dict:
-    """A ``batch.TrialResult`` in ``evaluation.trial_value``'s format."""
-    efforts = result.efforts if effort_model == "3cc-r" else result.ce
-    return {"user": user, "buttons": [int(b) for b in result.buttons],
-            "cells": [int(result.layout[b]) for b in result.buttons],
-            "efforts": [float(x) for x in efforts], "pressed": [bool(p) for p in result.pressed],
-            "required": int(result.n_required),
-            "completion_time": float(result.completion_time_s)}
+from .objective import value_of_trial
 
 
 def _keys(layout, task: Task, user: str, seeds: list[int], effort_model: str):
