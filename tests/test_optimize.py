@@ -175,10 +175,21 @@ def test_the_store_makes_a_second_run_free(tmp_path):
 def test_tree_map_over_two_processes_matches_one():
     layouts = [(0, 1, 2), (0, 1, 3), (5, 4, 3), (5, 4, 9)]
     got: dict = {}
-    tree_map(layouts, "three", "planner", 0, lambda r: got.setdefault(r.layout, r.effort),
-             workers=2)
+    tree_map(layouts, "three", "planner", [0, 1],
+             lambda rs: got.setdefault(rs[0].layout, [r.effort for r in rs]), workers=2)
     from studio.batch import evaluate_tree
-    ref = evaluate_tree(layouts, "three", "planner", 0)
+    ref = [evaluate_tree(layouts, "three", "planner", s) for s in (0, 1)]
     assert set(got) == set(layouts)
     for lay in layouts:
-        assert got[lay] == pytest.approx(ref[lay].effort, rel=1e-12)
+        assert got[lay] == pytest.approx([ref[0][lay].effort, ref[1][lay].effort], rel=1e-12)
+    assert got[(0, 1, 2)][0] != got[(0, 1, 2)][1]          # two seeds, two noise draws
+
+
+def test_exhaustive_with_trials_streams_layouts_with_all_their_seeds():
+    seen = []
+    res = run_optimization(OptimizeConfig("exhaustive", budget=40, trials=2),
+                           progress=lambda d, t, e, lay: seen.append(d))
+    assert seen == list(range(1, 41))
+    from studio.evaluation import evaluate
+    ev = evaluate(res.best_layout, "three", trials=2, seed=0)
+    assert ev.mean == pytest.approx(res.best_effort, rel=1e-12)

@@ -224,23 +224,20 @@ class Objective:
 
     def _simulate_tree(self, layouts: list[tuple[int, ...]]) -> None:
         """All trial seeds of many three-button layouts through the prefix tree, in parallel."""
-        per_seed: dict[tuple[int, ...], list] = {lay: [] for lay in layouts}
-        for k in range(self.trials):
-            last = k == self.trials - 1
-            on_result = (lambda r: self._tree_done(r, per_seed)) if last else \
-                (lambda r: per_seed[r.layout].append(r))
-            tree_map(layouts, self.task.name, self.user, self.seed + k, on_result,
-                     cancel=self.cancel, workers=self.workers)
+        seeds = [self.seed + k for k in range(self.trials)]
+        tree_map(layouts, self.task.name, self.user, seeds, self._tree_done,
+                 cancel=self.cancel, workers=self.workers)
         if self.cancelled():
             raise Cancelled()
 
-    def _tree_done(self, result, per_seed: dict) -> None:
-        rs = per_seed.pop(result.layout) + [result]
-        values = [value_of_trial(r, self.user, self.effort_model) for r in rs]
-        self._pending_store.extend(rs)
+    def _tree_done(self, results: list) -> None:
+        """One layout's TrialResults (one per trial seed) arrived from the tree."""
+        layout = results[0].layout
+        values = [value_of_trial(r, self.user, self.effort_model) for r in results]
+        self._pending_store.extend(results)
         if len(self._pending_store) >= 64 * self.trials:
             self._flush_store()
-        self._record(score_of_values(result.layout, values, self._frequencies))
+        self._record(score_of_values(layout, values, self._frequencies))
 
     # -- the evaluation store (studio.store / studio.cached_eval, when present) -----------
     def _from_store(self, layouts: list[tuple[int, ...]]) -> None:
@@ -314,41 +311,55 @@ def _store_bridge():
 
 # -- parallel prefix-tree evaluation with per-layout progress and cancellation -----------
 
-def _tree_worker(layouts, task, user, seed, out_q, stop) -> None:
+def _tree_groups(layouts: list[tuple[int, ...]]) -> list[list[tuple[int, ...]]]:
+    """Layouts grouped by their first two buttons, in order of first appearance."""
+    groups: dict = {}
+    for lay in layouts:
+        groups.setdefault(lay[:2], []).append(lay)
+    return list(groups.values())
+
+
+def _tree_group(group: list, task: str, user: str, seeds: list[int], cancel) -> list[list]:
+    """Every seed of one (first, second button) group: [[TrialResult per seed], ...].
+
+    ``evaluate_tree`` returns its results at the end, so it runs one group (<= 16
+    layouts) at a time: results stream back steadily, at the price of re-simulating the
+    rest -> first-button segment once per group (about 6 % more segments).
+    """
     from ..batch import evaluate_tree
+    per_seed = [evaluate_tree(group, task, user, s, cancel=cancel) for s in seeds]
+    if cancel is not None and cancel.is_set():
+        return [[r[lay] for r in per_seed] for lay in group if all(lay in r for r in per_seed)]
+    return [[r[lay] for r in per_seed] for lay in group]
+
+
+def _tree_worker(layouts, task, user, seeds, out_q, stop) -> None:
     try:
         import torch
         torch.set_num_threads(1)
     except ImportError:
         pass
-
-    # evaluate_tree returns its results at the end, so run it one (first, second button)
-    # group at a time: results stream back every <= 16 layouts, at the price of
-    # re-simulating the rest -> first-button segment once per group (about 6 % more).
-    groups: dict = {}
-    for lay in layouts:
-        groups.setdefault(lay[:2], []).append(lay)
     try:
-        for group in groups.values():
+        for group in _tree_groups(layouts):
             if stop.is_set():
                 break
-            res = evaluate_tree(group, task, user, seed, cancel=stop)
-            for r in res.values():
-                out_q.put(("result", r))
+            for results in _tree_group(group, task, user, seeds, stop):
+                out_q.put(("result", results))
     except BaseException as exc:   # report, never hang the parent
         out_q.put(("error", f"{type(exc).__name__}: {exc}"))
     out_q.put(("done", None))
 
 
-def tree_map(layouts: list[tuple[int, ...]], task: str, user: str, seed: int,
+def tree_map(layouts: list[tuple[int, ...]], task: str, user: str, seeds: list[int] | int,
              on_result: Callable, cancel=None, workers: int | None = None) -> None:
-    """Evaluate one trial (seed) of each layout with ``studio.batch.evaluate_tree``.
+    """Evaluate trials ``seeds`` of each layout with ``studio.batch.evaluate_tree``.
 
     Layouts are split by first button over ``workers`` processes (default: all cores),
     as ``evaluate_tree_parallel`` does, but results stream back one layout at a time:
-    ``on_result(TrialResult)`` runs in this process after each, and ``cancel`` stops the
-    workers between layouts.
+    ``on_result([TrialResult per seed])`` runs in this process after each, and ``cancel``
+    stops the workers between layouts (results that arrive after it are dropped).
     """
+    seeds = [seeds] if isinstance(seeds, int) else list(seeds)
     workers = workers or os.cpu_count() or 1
     if mp.current_process().daemon:
         workers = 1        # a daemonic process (e.g. a studio job) may not have children
@@ -356,18 +367,13 @@ def tree_map(layouts: list[tuple[int, ...]], task: str, user: str, seed: int,
     for lay in layouts:
         groups.setdefault(lay[0], []).append(lay)
     if workers <= 1 or len(groups) <= 1:
-        from ..batch import evaluate_tree
-        # evaluate_tree visits layouts in sorted order; stream per first-two-button group.
-        sub: dict = {}
-        for lay in layouts:
-            sub.setdefault(lay[:2], []).append(lay)
-        for group in sub.values():
+        for group in _tree_groups(layouts):
             if cancel is not None and cancel.is_set():
                 return
-            for r in evaluate_tree(group, task, user, seed, cancel=cancel).values():
+            for results in _tree_group(group, task, user, seeds, cancel):
                 if cancel is not None and cancel.is_set():
                     return
-                on_result(r)
+                on_result(results)
         return
     ctx = mp.get_context("spawn")
     # Balance: deal first-button groups round-robin by size.
@@ -376,7 +382,7 @@ def tree_map(layouts: list[tuple[int, ...]], task: str, user: str, seed: int,
         shards[i % len(shards)].extend(g)
     out_q = ctx.Queue()
     stop = ctx.Event()
-    procs = [ctx.Process(target=_tree_worker, args=(s, task, user, seed, out_q, stop),
+    procs = [ctx.Process(target=_tree_worker, args=(s, task, user, seeds, out_q, stop),
                          daemon=True) for s in shards]
     for p in procs:
         p.start()
@@ -389,6 +395,9 @@ def tree_map(layouts: list[tuple[int, ...]], task: str, user: str, seed: int,
                 kind, payload = out_q.get(timeout=0.2)
             except queue.Empty:
                 if not any(p.is_alive() for p in procs):
+                    if not stop.is_set():
+                        codes = ", ".join(str(p.exitcode) for p in procs)
+                        error = f"a worker exited before finishing (exit codes {codes})"
                     break
                 continue
             if kind == "done":

@@ -9,14 +9,14 @@ COLOURS = {"exhaustive": "#444444", "rl": "#d62728", "bo": "#1f77b4", "random": 
 
 
 def _label(r: dict) -> str:
-    return f"{r['method']}: {r['wall_s']:.0f} s wall"
+    return f"{r.get('label', r['method'])}: {r['wall_s']:.0f} s wall"
 
 
 def history_png(results: list[dict], path: str, optimum: float | None = None,
                 title: str | None = None) -> None:
     """One panel per run, side by side, sharing the y axis: gap = best / optimum - 1 (%).
 
-    results: ``OptimizeResult.to_json()`` dicts. A ``static`` result is drawn as a
+    results: ``OptimizeResult.to_json()`` dicts (an optional ``label`` key names a panel). A ``static`` result is drawn as a
     dotted reference line in every panel instead of a panel of its own. optimum:
     default the exhaustive run's best effort if one is among the results, else the
     best of all results.
@@ -47,7 +47,8 @@ def history_png(results: list[dict], path: str, optimum: float | None = None,
         ax.set_ylim(bottom=0)
         ax.set_xlabel("evaluations (distinct layouts)")
         final = 100.0 * (r["best_effort"] / optimum - 1.0)
-        ax.set_title(f"{r['method']}: {final:.1f} % after {r['evaluations']:,}", fontsize=9)
+        ax.set_title(f"{r.get('label', r['method'])}: {final:.1f} % after {r['evaluations']:,}",
+                     fontsize=9)
         ax.legend(loc="lower left", fontsize=7, frameon=False)
         ax.grid(True, which="both", alpha=0.2)
     axes[0][0].set_ylabel("best effort so far: gap to the optimum (%)")
