@@ -20,17 +20,19 @@ from typing import Callable
 
 import numpy as np
 
-from studio.design.design import Design
+from studio.design.design import Design, Person
 from studio.design.geometry import CANVAS, Canvas, Layout, LayoutError
 from studio.design.space import LayoutSpace
 from studio.design.task import SINGLE, Task, get_task, single_task
+from studio.evaluate.batches import run_trials, stream_trials
+from studio.evaluate.tasks import TrialSpec
 from studio.evaluate.trial import (  # noqa: F401  (EFFORT_MODELS re-exported)
     EFFORT_MODELS,
     TrialResult,
     check_effort_model,
     trial_of,
 )
-from studio.sim.scene import Scene, scene_for
+from studio.sim.scene import Scene
 from studio.sim.simulate import Rollout, run_rollout
 from studio.users import USERS, UserError, get_user  # noqa: F401  (re-exported)
 
@@ -183,18 +185,26 @@ def design_ident(design: Design | None) -> dict | None:
 
 def evaluate(layout: Layout | str | tuple, task: str | Task | Design = "three",
              user: str = "planner", trials: int = 3, seed: int = 0,
-             effort_model: str = "3cc-r", scene: Scene | None = None) -> Evaluation:
+             effort_model: str = "3cc-r", scene: Scene | None = None, *,
+             executor=None, person: Person | None = None) -> Evaluation:
     """Run ``trials`` seeded trials of ``user`` on ``layout`` and summarize their effort.
 
     ``task`` is 'three' or 'five' (the method's designs), a Task, or a Design.
+    executor: where the trials run (``studio.evaluate.executors``; None: this process);
+    person: whose body (None: the model as built). ``scene``: a scene of your own
+    (this process only).
     """
     design = task if isinstance(task, Design) else None
     layout, task, trials = check_request(layout, task, trials, effort_model)
-    scene = scene or scene_for(task)
-    controller = get_user(user, scene)
+    seeds = [seed + k for k in range(trials)]
     t0 = time.perf_counter()
-    rollouts = [run_rollout(scene, controller, layout, task, seed + k) for k in range(trials)]
-    return summarize_trials(layout, task, [trial_of(r) for r in rollouts], seed, effort_model,
+    if scene is not None:
+        controller = get_user(user, scene)
+        results = [trial_of(run_rollout(scene, controller, layout, task, s)) for s in seeds]
+    else:
+        results = run_trials(TrialSpec.of(task, user, person), [(layout.cells, seeds)],
+                             executor).results[0]
+    return summarize_trials(layout, task, results, seed, effort_model,
                             time.perf_counter() - t0, design_ident(design),
                             design.button_names if design else ())
 
@@ -227,27 +237,43 @@ def costmap_task(design: Design | None = None, button: str | int | None = None) 
 def costmap(user: str = "planner", trials: int = 3, seed: int = 0, effort_model: str = "3cc-r",
             scene: Scene | None = None,
             progress: Callable[[int, int], None] | None = None,
-            design: Design | None = None, button: str | int | None = None) -> list[CellCost]:
-    """One button pressed from rest in each cell of the design's grid (press within 4 s)."""
+            design: Design | None = None, button: str | int | None = None, *,
+            executor=None, person: Person | None = None, cancel=None) -> list[CellCost]:
+    """One button pressed from rest in each cell of the design's grid (press within 4 s).
+
+    progress(done, total) counts cells. executor: where the cells' trials run (None: this
+    process); person: whose body (None: the model as built); ``scene``: a scene of your
+    own (this process only). A cancel returns the cells done so far.
+    """
     trials = check_trials(trials)
     check_effort_model(effort_model)
     task = costmap_task(design, button)
-    scene = scene or scene_for(task)
-    controller = get_user(user, scene)
-    out = []
     n_cells = task.canvas.n_cells
-    for cell in range(n_cells):
-        layout = Layout((cell,), task.canvas)
-        rs = [trial_of(run_rollout(scene, controller, layout, task, seed + k))
-              for k in range(trials)]
+    seeds = [seed + k for k in range(trials)]
+    out: list[CellCost] = []
+
+    def add(rs: list[TrialResult]) -> None:
         ok = [r for r in rs if r.success]
         out.append(CellCost(
-            cell=cell,
+            cell=len(out),
             effort_mean=float(np.mean([r.effort_of(effort_model) for r in ok])) if ok else None,
             success_rate=len(ok) / len(rs),
             time_s=float(np.mean([r.completion_time_s for r in ok])) if ok else None))
         if progress:
-            progress(cell + 1, n_cells)
+            progress(len(out), n_cells)
+
+    if scene is not None:
+        controller = get_user(user, scene)
+        for cell in range(n_cells):
+            if cancel is not None and cancel.is_set():
+                break
+            layout = Layout((cell,), task.canvas)
+            add([trial_of(run_rollout(scene, controller, layout, task, s)) for s in seeds])
+        return out
+    requests = [((cell,), seeds) for cell in range(n_cells)]
+    for done in stream_trials(TrialSpec.of(task, user, person), requests, executor,
+                              cancel=cancel):
+        add(done.results)
     return out
 
 

@@ -142,6 +142,11 @@ class LocalExecutor:
     def cpus(self) -> int:
         return self.workers
 
+    @property
+    def warm(self) -> bool:
+        """Whether the workers are started (a map now costs no start-up)."""
+        return self._pool is not None
+
     def describe(self) -> str:
         if mp.current_process().daemon:
             return "this process (a daemonic process may not start workers)"

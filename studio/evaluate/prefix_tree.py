@@ -18,7 +18,7 @@ from studio.design.geometry import Layout
 from studio.design.task import CONTROL_DT, get_task
 from studio.evaluate.trial import TrialResult, segment_efforts, trial_from_segments
 from studio.lifetime import spawn_pool
-from studio.sim.scene import scene_for
+from studio.sim.scene import Scene, scene_for
 from studio.sim.simulate import SimState, copy_state, initial_state, rest_tip, run_segment
 from studio.users import get_user
 
@@ -30,16 +30,16 @@ def path_of(layout: tuple[int, ...], plan) -> tuple[int, ...]:
 
 def evaluate_tree(layouts: Iterable[tuple[int, ...]], task="three", user: str = "planner",
                   seed: int = 0, progress: Callable[[int, int], None] | None = None,
-                  cancel=None) -> dict[tuple[int, ...], TrialResult]:
+                  cancel=None, scene: Scene | None = None) -> dict[tuple[int, ...], TrialResult]:
     """One trial (trial seed ``seed``) of every layout, sharing simulated prefixes.
 
     For a seed the task's plan (which button, in what order, where the rests are) is
     the same for every layout, so two layouts whose first k steps ask for the same
     cells share those k segments. ``cancel`` (anything with ``is_set()``) stops between
-    layouts.
+    layouts. ``scene``: the task's scene (default ``scene_for(task)``; a person's body).
     """
     t = get_task(task)
-    scene = scene_for(t)
+    scene = scene or scene_for(t)
     controller = get_user(user, scene)
     layouts = [tuple(lay) for lay in layouts]
     for lay in layouts:

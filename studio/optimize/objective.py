@@ -26,24 +26,21 @@ mean). No prefix tree is used then (no two evaluations share a seed).
 
 from __future__ import annotations
 
-import multiprocessing as mp
-import os
-import queue
 import time
 from dataclasses import dataclass, field
 from typing import Callable, Iterable, Sequence
 
 import numpy as np
 
+from studio.design.design import Person
 from studio.design.geometry import CANVAS, Layout, LayoutError
 from studio.design.task import FAIL_PENALTY, Task, get_task, usage_frequencies
-from studio.errors import StudioError
 from studio.evaluate import cached
-from studio.evaluate.evaluation import Evaluation, evaluate, summarize_trials
-from studio.evaluate.prefix_tree import evaluate_tree
-from studio.evaluate.trial import TrialResult, trial_of
-from studio.sim.scene import scene_for
-from studio.sim.simulate import run_rollout
+from studio.evaluate.batches import stream_tree, stream_trials
+from studio.evaluate.evaluation import Evaluation, summarize_trials
+from studio.evaluate.executors import LocalExecutor
+from studio.evaluate.tasks import TrialSpec
+from studio.evaluate.trial import TrialResult
 from studio.users import USERS, UserError, get_user
 
 #: Effort given to a layout that puts two buttons in one cell (never simulated).
@@ -114,7 +111,10 @@ class Objective:
     progress(done, total, best_effort, best_layout) is called after each evaluation
     (total is ``budget``, or None). cancel: anything with ``is_set()``. fresh_seeds:
     new trial seeds for every evaluation (see the module docstring); ``draws`` then
-    holds every layout's TrialResults.
+    holds every layout's TrialResults. executor: where new layouts are simulated
+    (``studio.evaluate.executors``; None: this process, and local worker processes for
+    the prefix tree); a batch's results are recorded in a fixed order whichever
+    executor ran it, so the history and the best layout do not depend on it.
     """
 
     task: Task
@@ -128,6 +128,7 @@ class Objective:
     cancel: object | None = None
     workers: int | None = None
     fresh_seeds: bool = False
+    executor: object | None = None
     cache: dict = field(default_factory=dict)
     draws: dict = field(default_factory=dict)
     history: list = field(default_factory=list)
@@ -147,6 +148,7 @@ class Objective:
         if not isinstance(self.fresh_seeds, bool):
             raise LayoutError(f"fresh_seeds {self.fresh_seeds!r} is not True or False")
         self._frequencies = self._task_frequencies()
+        self._spec = TrialSpec.of(self.task, self.user)
 
     # -- the frequency of each button in the trials' sequences (layout-independent) ------
     def _task_frequencies(self) -> tuple[float, ...]:
@@ -208,8 +210,8 @@ class Objective:
         """
         layouts = [self.check(lay) for lay in layouts]
         if self.fresh_seeds:
-            return [self._score_fresh(lay) if is_valid(lay) else self.invalid_score(lay)
-                    for lay in layouts]
+            draws = iter(self._score_fresh([lay for lay in layouts if is_valid(lay)]))
+            return [next(draws) if is_valid(lay) else self.invalid_score(lay) for lay in layouts]
         new: list[tuple[int, ...]] = []
         seen: set = set()
         for lay in layouts:
@@ -234,10 +236,10 @@ class Objective:
         self.cache[score.layout] = score
         self.evaluations += 1
         if self.fresh_seeds:       # a layout's mean moves with each draw: the best is re-judged
-            best = min(self.cache.values(), key=lambda s: s.effort)
+            best = min(self.cache.values(), key=lambda s: (s.effort, s.layout))
             self.best_effort, self.best_layout = best.effort, best.layout
-        elif score.effort < self.best_effort:
-            self.best_effort, self.best_layout = score.effort, score.layout
+        elif (score.effort, score.layout) < (self.best_effort, self.best_layout or ()):
+            self.best_effort, self.best_layout = score.effort, score.layout  # ties: lowest layout
         self.history.append(self.best_effort)
         if self.progress is not None:
             self.progress(self.evaluations, self.budget, self.best_effort, self.best_layout)
@@ -249,56 +251,60 @@ class Objective:
             if not self.task.show_all and len(layouts) >= TREE_MIN_BATCH:
                 self._simulate_tree(layouts)
             else:
-                for lay in layouts:
-                    if self.cancelled():
-                        raise Cancelled()
-                    self._record(self._evaluate_one(lay))
+                self._simulate_batch(layouts)
         finally:
             self._flush_store()
             self.sim_seconds += time.perf_counter() - t0
 
-    def _evaluate_one(self, layout: tuple[int, ...]) -> LayoutScore:
-        if self.store is not None:
-            ev = cached.evaluate_cached(Layout(layout), self.task, self.user, self.trials,
-                                        self.seed, self.effort_model, self.store)
-        else:
-            ev = evaluate(Layout(layout), self.task, user=self.user, trials=self.trials,
-                          seed=self.seed, effort_model=self.effort_model)
-        return LayoutScore.of(ev, self._frequencies)
+    def _simulate_batch(self, layouts: list[tuple[int, ...]]) -> None:
+        """Every trial seed of each layout (the store's trials read, the rest on the
+        executor), recorded in the order asked."""
+        seeds = [self.seed + k for k in range(self.trials)]
+        for done in stream_trials(self._spec, [(lay, seeds) for lay in layouts], self.executor,
+                                  self.store, cancel=self.cancel):
+            self._record(self._score_of(done.results))
+        if self.cancelled():
+            raise Cancelled()
 
     def _simulate_tree(self, layouts: list[tuple[int, ...]]) -> None:
         """All trial seeds of many three-button layouts through the prefix tree, in parallel."""
         seeds = [self.seed + k for k in range(self.trials)]
-        tree_map(layouts, self.task.name, self.user, seeds, self._tree_done,
-                 cancel=self.cancel, workers=self.workers)
+        tree_map(layouts, self.task, self.user, seeds, self._tree_done,
+                 cancel=self.cancel, workers=self.workers, executor=self.executor)
         if self.cancelled():
             raise Cancelled()
 
-    def _score_fresh(self, layout: tuple[int, ...]) -> LayoutScore:
-        """One fresh-seeds evaluation of ``layout``: its own draw (see the module docstring)."""
+    def _score_fresh(self, layouts: list[tuple[int, ...]]) -> list[LayoutScore]:
+        """Fresh-seeds evaluations of valid ``layouts`` (each its own draw, in order; see the
+        module docstring): the scores of the draws."""
+        if not layouts:
+            return []
         if self.cancelled():
             raise Cancelled()
         if self.exhausted:
             raise BudgetExhausted()
-        seeds = fresh_trial_seeds(self.seed, self.evaluations, self.trials)
-        results = None
-        if self.store is not None:
-            results = cached.lookup(self.store, [layout], self.task, self.user, seeds).get(layout)
-            self.store_hits += results is not None
-        if results is None:
-            t0 = time.perf_counter()
-            scene = scene_for(self.task)
-            controller = get_user(self.user, scene)
-            if self.store is not None:
-                results, _ = cached.trials_cached(Layout(layout), self.task, controller, scene,
-                                                  seeds, self.store)
+        allowed = layouts if self.budget is None else layouts[:self.budget - self.evaluations]
+        first = self.evaluations
+        requests = [(lay, fresh_trial_seeds(self.seed, first + j, self.trials))
+                    for j, lay in enumerate(allowed)]
+        t0, simulated, out = time.perf_counter(), False, []
+        for done in stream_trials(self._spec, requests, self.executor, self.store,
+                                  cancel=self.cancel):
+            lay = allowed[done.index]
+            if self.store is not None and done.store_hits == self.trials:
+                self.store_hits += 1
             else:
-                results = [trial_of(run_rollout(scene, controller, Layout(layout), self.task, s))
-                           for s in seeds]
+                simulated = True
+            self.draws.setdefault(lay, []).extend(done.results)
+            self._record(self._score_of(self.draws[lay]))
+            out.append(self._score_of(done.results))
+        if simulated or len(out) < len(allowed):
             self.sim_seconds += time.perf_counter() - t0
-        self.draws.setdefault(layout, []).extend(results)
-        self._record(self._score_of(self.draws[layout]))
-        return self._score_of(results)
+        if len(out) < len(allowed):
+            raise Cancelled()
+        if len(allowed) < len(layouts):
+            raise BudgetExhausted()
+        return out
 
     def _tree_done(self, results: list[TrialResult]) -> None:
         """One layout's TrialResults (one per trial seed) arrived from the tree."""
@@ -332,108 +338,31 @@ class Objective:
         self._pending_store = []
 
 
-# -- parallel prefix-tree evaluation with per-layout progress and cancellation -----------
+# -- prefix-tree evaluation through an executor, streamed layout by layout --------------
 
-def _tree_groups(layouts: list[tuple[int, ...]]) -> list[list[tuple[int, ...]]]:
-    """Layouts grouped by their first two buttons, in order of first appearance."""
-    groups: dict = {}
-    for lay in layouts:
-        groups.setdefault(lay[:2], []).append(lay)
-    return list(groups.values())
+def tree_map(layouts: list[tuple[int, ...]], task: str | Task, user: str, seeds: list[int] | int,
+             on_result: Callable, cancel=None, workers: int | None = None, executor=None,
+             person: Person | None = None) -> None:
+    """Trials ``seeds`` of each distinct layout through the prefix tree, one chunk per task.
 
-
-def _tree_group(group: list, task: str, user: str, seeds: list[int], cancel) -> list[list]:
-    """Every seed of one (first, second button) group: [[TrialResult per seed], ...].
-
-    ``evaluate_tree`` returns its results at the end, so it runs one group (<= 16
-    layouts) at a time: results stream back steadily, at the price of re-simulating the
-    rest -> first-button segment once per group (about 6 % more segments).
-    """
-    per_seed = [evaluate_tree(group, task, user, s, cancel=cancel) for s in seeds]
-    if cancel is not None and cancel.is_set():
-        return [[r[lay] for r in per_seed] for lay in group if all(lay in r for r in per_seed)]
-    return [[r[lay] for r in per_seed] for lay in group]
-
-
-def _tree_worker(layouts, task, user, seeds, out_q, stop, parent_pid) -> None:
-    from studio.lifetime import worker_init
-    worker_init(parent_pid)         # dies with the parent, one torch thread
-    try:
-        for group in _tree_groups(layouts):
-            if stop.is_set():
-                break
-            for results in _tree_group(group, task, user, seeds, stop):
-                out_q.put(("result", results))
-    except BaseException as exc:   # report, never hang the parent
-        out_q.put(("error", f"{type(exc).__name__}: {exc}"))
-    out_q.put(("done", None))
-
-
-def tree_map(layouts: list[tuple[int, ...]], task: str, user: str, seeds: list[int] | int,
-             on_result: Callable, cancel=None, workers: int | None = None) -> None:
-    """Evaluate trials ``seeds`` of each layout with ``studio.evaluate.prefix_tree.evaluate_tree``.
-
-    Layouts are split by first button over ``workers`` processes (default: all cores),
-    as ``evaluate_tree_parallel`` does, but results stream back one layout at a time:
-    ``on_result([TrialResult per seed])`` runs in this process after each, and ``cancel``
-    stops the workers between layouts (results that arrive after it are dropped).
+    Layouts are cut into chunks that share a simulated prefix
+    (``studio.evaluate.batches.tree_chunks``) and run on ``executor`` (None: local worker
+    processes, ``workers`` of them, default all cores; this process for one worker or
+    in a daemonic process such as a studio job). ``on_result([TrialResult per seed])``
+    runs in this process for each layout, in chunk order whatever order the chunks
+    finish in, so the same inputs give the same sequence of results on every executor.
+    ``cancel`` stops the tasks; results after it are dropped. ``person``: whose body
+    (None: the model as built).
     """
     seeds = [seeds] if isinstance(seeds, int) else list(seeds)
-    workers = workers or os.cpu_count() or 1
-    if mp.current_process().daemon:
-        workers = 1        # a daemonic process (e.g. a studio job) may not have children
-    groups: dict[int, list] = {}
-    for lay in layouts:
-        groups.setdefault(lay[0], []).append(lay)
-    if workers <= 1 or len(groups) <= 1:
-        for group in _tree_groups(layouts):
+    spec = TrialSpec.of(task, user, person)
+    own = executor is None
+    ex = LocalExecutor(workers) if own else executor
+    try:
+        for _, results in stream_tree(spec, layouts, seeds, ex, cancel):
             if cancel is not None and cancel.is_set():
                 return
-            for results in _tree_group(group, task, user, seeds, cancel):
-                if cancel is not None and cancel.is_set():
-                    return
-                on_result(results)
-        return
-    ctx = mp.get_context("spawn")
-    # Balance: deal first-button groups round-robin by size.
-    shards: list[list] = [[] for _ in range(min(workers, len(groups)))]
-    for i, g in enumerate(sorted(groups.values(), key=len, reverse=True)):
-        shards[i % len(shards)].extend(g)
-    out_q = ctx.Queue()
-    stop = ctx.Event()
-    procs = [ctx.Process(target=_tree_worker,
-                         args=(s, task, user, seeds, out_q, stop, os.getpid()), daemon=True)
-             for s in shards]
-    from studio.lifetime import starting_workers
-    with starting_workers():
-        for p in procs:
-            p.start()
-    running, error = len(procs), None
-    try:
-        while running:
-            if cancel is not None and cancel.is_set():
-                stop.set()
-            try:
-                kind, payload = out_q.get(timeout=0.2)
-            except queue.Empty:
-                if not any(p.is_alive() for p in procs):
-                    if not stop.is_set():
-                        codes = ", ".join(str(p.exitcode) for p in procs)
-                        error = f"a worker exited before finishing (exit codes {codes})"
-                    break
-                continue
-            if kind == "done":
-                running -= 1
-            elif kind == "error":
-                error = payload
-                stop.set()
-            elif not stop.is_set():
-                on_result(payload)
+            on_result(results)
     finally:
-        stop.set()
-        for p in procs:
-            p.join(timeout=10)
-            if p.is_alive():
-                p.terminate()
-    if error is not None:
-        raise StudioError(f"a prefix-tree worker failed: {error}")
+        if own:
+            ex.close()
