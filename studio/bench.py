@@ -222,9 +222,25 @@ def _rl_trial(repeats: int, out: dict, lines: list[str]) -> None:
         lines.append(f"RL user trial: not measured ({out['rl_trial_s']['error']})")
 
 
+def _cluster(repeats: int, out: dict, lines: list[str]) -> None:
+    from studio.optimize.bench_hooks import exhaustive_cluster
+    r = exhaustive_cluster()
+    out["cluster"] = r
+    if "skipped" in r:
+        lines.append(f"cluster: skipped ({r['skipped']})")
+        return
+    same = ("the same best layout " + ",".join(map(str, r["best_layout"]))
+            + f" and F {r['best_effort']:.4f}" if r["same"] else
+            "DIFFERENT best layouts: " + ",".join(map(str, r["best_layout"])) + " locally, "
+            + ",".join(map(str, r["ray_best_layout"])) + " on Ray")
+    lines.append(f"cluster: exhaustive search of {r['layouts']:,} layouts on {r['workers']} "
+                 f"workers: local processes {r['local_wall_s']:.1f} s, Ray (local cluster) "
+                 f"{r['ray_wall_s']:.1f} s, ratio {r['ratio']:.2f}; {same}")
+
+
 _SECTION_FUNCS: dict[str, Callable] = {
     "physics": _physics, "planner": _planner, "all-cores": _all_cores, "costmap": _costmap,
-    "tree": _tree, "rl-trial": _rl_trial,
+    "tree": _tree, "rl-trial": _rl_trial, "cluster": _cluster,
     **{name: (lambda repeats, out, lines, spec=spec: _hook(*spec, out, lines))
        for name, spec in HOOKS.items()},
 }

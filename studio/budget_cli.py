@@ -13,6 +13,7 @@ import argparse
 
 from studio import cliargs
 from studio.errors import StudioError
+from studio.evaluate.executors import add_executor_arguments, executor_from_args
 
 
 def _number(text: str) -> float:
@@ -30,6 +31,7 @@ def _common(p: argparse.ArgumentParser, trials: int) -> None:
                    help=f"paired trials per layout (default {trials})")
     p.add_argument("--seed", type=cliargs.seed, default=0,
                    help=f"first trial seed, 0-{cliargs.SEED_MAX} (trial k: seed + k)")
+    add_executor_arguments(p)
     p.add_argument("--json", action="store_true", help="one JSON object on stdout")
 
 
@@ -117,10 +119,11 @@ def cmd_check(args) -> tuple[dict, str, int]:
     store = Store()
     try:
         n = args.trials * (2 if baseline is not None else 1)
-        with Progress("check", total=n, unit="trial") as bar:
+        with executor_from_args(args) as executor, \
+                Progress("check", total=n, unit="trial") as bar:
             result = check_layout(layout, budgets, baseline, user=args.user, trials=args.trials,
                                   seed=args.seed, design=design, store=store,
-                                  progress=bar.update_to)
+                                  progress=bar.update_to, executor=executor)
     finally:
         store.close()
     text = check_text(result)
@@ -144,11 +147,11 @@ def cmd_report(args) -> tuple[dict, str]:
     check_request(layouts, design, args.user, args.trials, None)
     store = Store()
     try:
-        with Progress("report", unit="step") as bar:
+        with executor_from_args(args) as executor, Progress("report", unit="step") as bar:
             rep, out, size = write_report(
                 args.out, layouts, design=design, user=args.user, trials=args.trials,
                 seed=args.seed, costmap_trials=args.costmap_trials, store=store,
-                command=command_line(), progress=bar.update_to)
+                command=command_line(), progress=bar.update_to, executor=executor)
     finally:
         store.close()
     payload = {"out": str(out), "bytes": size, **rep.summary_json()}

@@ -29,6 +29,7 @@ from studio.budget_cli import add_commands as _add_budget_commands
 from studio.cliargs import BENCH_SECTIONS, command_of, stopped
 from studio.cliargs import Parser as _Parser
 from studio.errors import StudioError
+from studio.evaluate.executors import add_executor_arguments, executor_from_args
 
 EPILOG = ("exit status: 0 done (serve: also a stop by Ctrl+C or SIGTERM); 2 bad input (one "
           "line on stderr); 130 stopped by Ctrl+C, 143 stopped by SIGTERM (one line on stderr, "
@@ -59,6 +60,7 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--seed", type=cliargs.seed, default=0, help=seed_help)
     e.add_argument("--effort", default="3cc-r", choices=("3cc-r", "ce"),
                    help="3cc-r (F = sum of C_eff) | ce (Consumed Endurance, percent)")
+    add_executor_arguments(e)
     e.add_argument("--json", action="store_true")
 
     from studio.optimize import EXTRA_METHODS, METHODS
@@ -76,6 +78,11 @@ def build_parser() -> argparse.ArgumentParser:
     o.add_argument("--fresh-seeds", action="store_true",
                    help="new trial seeds for every evaluation (the method's noisy setting); "
                         "default: every layout on the same seeds")
+    o.add_argument("--batch", type=cliargs.int_range(1, cliargs.BATCH_MAX), default=1,
+                   help="layouts random and bo propose at once, evaluated together on the "
+                        f"executor, 1-{cliargs.BATCH_MAX:,} (default 1; random: the same "
+                        "layouts whatever the batch; bo: Ax's batch of trials)")
+    add_executor_arguments(o)
     o.add_argument("--json", action="store_true")
 
     c = _sub(sub, "compare", "paired statistics over several layouts")
@@ -89,6 +96,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="3cc-r (F = sum of C_eff) | ce (Consumed Endurance, percent)")
     c.add_argument("--png", type=cliargs.output_file(".png"), default=None,
                    help="write a box plot here")
+    add_executor_arguments(c)
     c.add_argument("--json", action="store_true")
 
     m = _sub(sub, "costmap", "effort of one press from rest in each cell of the grid")
@@ -100,6 +108,7 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--seed", type=cliargs.seed, default=0, help=seed_help)
     m.add_argument("--png", type=cliargs.output_file(".png"), default=None,
                    help="write a rows x cols heatmap here")
+    add_executor_arguments(m)
     m.add_argument("--json", action="store_true")
 
     t = _sub(sub, "train-motion", "train the RL motion agent (PPO)")
@@ -218,8 +227,9 @@ def cmd_evaluate(args):
 
     design = design_of(args)
     layout, _, _ = check_request(args.layout, design, args.trials, args.effort)
-    r = evaluate(layout.cells, design, user=args.user, trials=args.trials, seed=args.seed,
-                 effort_model=args.effort)
+    with executor_from_args(args) as executor:
+        r = evaluate(layout.cells, design, user=args.user, trials=args.trials, seed=args.seed,
+                     effort_model=args.effort, executor=executor)
     lines = [f"layout {layout} (design {design.name!r}, {r.user} user, {r.trials} trials, "
              f"seed {r.seed})",
              f"effort F = {r.mean:.3f} +- {r.std:.3f} ({_effort_label(r.effort_model)})"
@@ -245,11 +255,11 @@ def cmd_costmap(args):
     task = costmap_task(design, args.button)
     get_user(args.user, scene_for(task))  # fail fast on a bad user before any work
     n = design.n_cells
-    t0 = time.perf_counter()
-    with Progress("costmap", total=n) as bar:
+    with executor_from_args(args) as executor, Progress("costmap", total=n) as bar:
+        t0 = time.perf_counter()
         cells = costmap(args.user, trials=args.trials, seed=args.seed, progress=bar.update_to,
-                        design=design, button=args.button)
-    wall = time.perf_counter() - t0
+                        design=design, button=args.button, executor=executor)
+        wall = time.perf_counter() - t0
     c = design.canvas
     if args.png:
         costmap_png(cells, args.png, title=f"Effort per cell, {args.user} user, "

@@ -19,12 +19,13 @@ from studio.lifetime import exit_status, ignore_signals, signal_name
 #: derived seed (SB3, numpy's legacy seeding) valid.
 #: The sections of `bench`, in the order they run (its --only choices).
 BENCH_SECTIONS = ("physics", "planner", "all-cores", "costmap", "tree", "rl-training",
-                  "exhaustive", "bo", "ui-agent", "drag", "replay", "rl-trial")
+                  "exhaustive", "bo", "ui-agent", "drag", "replay", "rl-trial", "cluster")
 SEED_MAX = 2**32 - 1
 TRIALS_MAX = 10_000          # trials per layout
 BUDGET_MAX = 10_000_000      # evaluations (distinct layouts) of one optimization
 STEPS_MAX = 1_000_000_000    # training control steps
 REPEATS_MAX = 1_000          # bench repeats
+BATCH_MAX = 10_000           # layouts an optimizer proposes at once
 
 
 class Parser(argparse.ArgumentParser):

@@ -129,8 +129,10 @@ def build_report(layouts: Sequence[Layout], design: Design | None = None,
                  user: str = "planner", trials: int = 30, seed: int = 0,
                  costmap_trials: int = 3, names: Sequence[str] | None = None,
                  store: Store | None = None, command: str = "",
-                 progress: Callable[[int, int], None] | None = None) -> Report:
-    """Evaluate, compare and map; progress(done, total) counts trials, then cost-map cells."""
+                 progress: Callable[[int, int], None] | None = None,
+                 executor=None) -> Report:
+    """Evaluate, compare and map; progress(done, total) counts trials, then cost-map cells.
+    executor: where the trials run (``studio.evaluate.executors``; None: this process)."""
     design, task, layouts, names = check_request(layouts, design, user, trials, names)
     costmap_trials = check_trials(costmap_trials)
     t0 = time.perf_counter()
@@ -140,15 +142,17 @@ def build_report(layouts: Sequence[Layout], design: Design | None = None,
     comparison = None
     if len(layouts) > 1:
         comparison = compare_layouts(layouts, user=user, task=task, trials=trials, seed=seed,
-                                     store=store, progress=tick(0) if tick else None)
+                                     store=store, progress=tick(0) if tick else None,
+                                     executor=executor)
     # After a comparison these trials are in the store (free); alone, they count as progress.
     pops = tuple(evaluate_population(lay, design, task, user, trials, seed, store,
-                                     tick(j * trials) if tick and comparison is None else None)
+                                     tick(j * trials) if tick and comparison is None else None,
+                                     executor=executor)
                  for j, lay in enumerate(layouts))
     evaluations = (comparison.evaluations if comparison is not None
                    else tuple(p.people[0].evaluation for p in pops))
     cells = costmap(user, trials=costmap_trials, seed=seed,
-                    progress=tick(len(layouts) * trials) if tick else None)
+                    progress=tick(len(layouts) * trials) if tick else None, executor=executor)
     return Report(design=design, names=names, user=evaluations[0].user, task=task,
                   trials=trials, seed=seed, costmap_trials=costmap_trials,
                   evaluations=tuple(evaluations), comparison=comparison, populations=pops,

@@ -93,18 +93,23 @@ def _job_main(store_path: str, job_id: int, kind: str, config: dict, event,
         store.update_job(job_id, progress=min(max(progress, 0.0), 1.0),
                          best_effort=best_effort, best_layout=best_layout)
 
+    executor = None
     try:
+        from studio.evaluate.executors import job_executor
+        executor = job_executor(config)      # this process joins a cluster, never the server
         if kind == "optimize":
             from studio.optimize import OptimizeConfig, run_optimization
 
             cfg = OptimizeConfig(method=config["method"], buttons=int(config.get("buttons", 3)),
                                  user=config.get("user", "planner"), budget=config.get("budget"),
-                                 trials=int(config.get("trials", 1)), seed=int(config.get("seed", 0)))
+                                 trials=int(config.get("trials", 1)), seed=int(config.get("seed", 0)),
+                                 batch=int(config.get("batch", 1)))
 
             def progress(done, total, best_effort, best_layout):
                 write(done / total if total else 0.0, best_effort, best_layout)
 
-            res = run_optimization(cfg, progress=progress, cancel=cancel, store=store)
+            res = run_optimization(cfg, progress=progress, cancel=cancel, store=store,
+                                   executor=executor)
             out = res.to_json()
             status = "done"
             if res.cancelled:
@@ -127,7 +132,7 @@ def _job_main(store_path: str, job_id: int, kind: str, config: dict, event,
                                       task=config.get("task", "three"),
                                       trials=int(config.get("trials", 10)),
                                       seed=int(config.get("seed", 0)), store=store,
-                                      progress=progress)
+                                      progress=progress, executor=executor)
             except _Cancelled:
                 store.update_job(job_id, status="interrupted" if cancel.orphaned() else "cancelled")
                 store.close()
@@ -150,6 +155,9 @@ def _job_main(store_path: str, job_id: int, kind: str, config: dict, event,
         finally:
             store.close()
         return
+    finally:
+        if executor is not None:
+            executor.close()
     store.close()
 
 
@@ -176,12 +184,15 @@ class JobManager:
     def start(self, kind: str, config: dict) -> int:
         if kind not in KINDS:
             raise JobError(f"unknown job kind {kind!r}; expected one of {', '.join(KINDS)}")
+        from studio.evaluate.executors import job_executor_settings
+        job_executor_settings(config)       # checked here, joined by the job process only
         if kind == "optimize":
             from studio.optimize import OptimizeConfig, check_config
             check_config(OptimizeConfig(
                 method=config.get("method"), buttons=config.get("buttons", 3),
                 user=config.get("user", "planner"), budget=config.get("budget"),
-                trials=config.get("trials", 1), seed=config.get("seed", 0)))
+                trials=config.get("trials", 1), seed=config.get("seed", 0),
+                batch=config.get("batch", 1)))
             if config["method"] == "static":
                 raise JobError("method 'static' is no search; expected one of "
                                f"{', '.join(job_methods(config.get('buttons', 3)))}")

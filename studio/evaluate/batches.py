@@ -163,26 +163,37 @@ def _split(seeds: list[int], pieces: int) -> list[tuple[int, ...]]:
 
 # -- trials of layouts ------------------------------------------------------------------
 
-def stream_trials(spec: TrialSpec, requests: Sequence[tuple[Sequence[int], Sequence[int]]],
-                  executor=None, store: Store | None = None, progress: Progress | None = None,
+def stream_trials(spec: TrialSpec | None, requests: Sequence[tuple], executor=None,
+                  store: Store | None = None, progress: Progress | None = None,
                   cancel=None) -> Iterator[Done]:
     """Every request's trials, handed back complete and in order (see the module).
 
-    progress(done, total) counts trials: once after the store lookup, then after each task.
-    A cancel ends the stream early (no error); what came back is in the store.
+    A request is ``(layout, seeds)`` for ``spec``, or ``(layout, seeds, spec)`` with its
+    own (e.g. one person of a population). progress(done, total) counts trials: once
+    after the store lookup, then after each task. A cancel ends the stream early (no
+    error); what came back is in the store.
     """
-    reqs = [Request(tuple(int(c) for c in lay), tuple(int(s) for s in seeds))
-            for lay, seeds in requests]
+    reqs = [Request(tuple(int(c) for c in r[0]), tuple(int(s) for s in r[1]))
+            for r in requests]
+    specs = [r[2] if len(r) > 2 and r[2] is not None else spec for r in requests]
+    if any(s is None for s in specs):
+        raise ValueError("a request without a TrialSpec, and no spec for the batch")
     total = sum(len(r.seeds) for r in reqs)
     have: list[dict[int, TrialResult]] = [{} for _ in reqs]
     hits = [0] * len(reqs)
-    task = fp = controller = scene = None
-    if store is not None and reqs:
-        task, scene, controller = context(spec)
-        fp = trial_fingerprint(scene, controller, task)
-        keys = [trial_keys(Layout(r.layout, task.canvas), task, controller, scene, r.seeds, fp)
-                for r in reqs]
-        found = store.get_trials([k for ks in keys for k in ks])
+    stores: dict[str, tuple] = {}          # spec key -> (task, scene, controller, fingerprint)
+    if store is not None:
+        for sp in specs:
+            if sp.key not in stores:
+                task, scene, controller = context(sp)
+                stores[sp.key] = (task, scene, controller,
+                                  trial_fingerprint(scene, controller, task))
+        keys = []
+        for r, sp in zip(reqs, specs):
+            task, scene, controller, fp = stores[sp.key]
+            keys.append(trial_keys(Layout(r.layout, task.canvas), task, controller, scene,
+                                   r.seeds, fp))
+        found = store.get_trials([k for ks in keys for k in ks]) if keys else {}
         for j, ks in enumerate(keys):
             for k in ks:
                 value = stored_result(found.get(k))
@@ -193,8 +204,7 @@ def stream_trials(spec: TrialSpec, requests: Sequence[tuple[Sequence[int], Seque
     _report(progress, done, total)
 
     missing = [[s for s in dict.fromkeys(r.seeds) if s not in have[j]] for j, r in enumerate(reqs)]
-    per_trial = sum(len(q) * c for q, c in zip(spec.task["sequences"], spec.task["counts"]))
-    presses = sum(len(m) for m in missing) * per_trial
+    presses = sum(len(m) * _presses(sp) for m, sp in zip(missing, specs))
     here = runs_here(executor, presses)
     open_requests = sum(1 for m in missing if m)
     if here:                    # one trial per task: progress and cancel between trials
@@ -204,16 +214,18 @@ def stream_trials(spec: TrialSpec, requests: Sequence[tuple[Sequence[int], Seque
     items, owner = [], []
     for j, m in enumerate(missing):
         for piece in _split(m, pieces) if m else []:
-            items.append(LayoutTrials(spec, reqs[j].layout, piece))
+            items.append(LayoutTrials(specs[j], reqs[j].layout, piece))
             owner.append(j)
     left = Counter(owner)
 
     nxt = 0
-    unsaved: list[TrialResult] = []
+    unsaved: dict[str, list[TrialResult]] = {}
 
     def flush() -> None:
-        if store is not None and unsaved:
-            save_trials(store, unsaved, task, controller, scene, fp)
+        for key, results in unsaved.items():
+            if store is not None and results:
+                task, scene, controller, fp = stores[key]
+                save_trials(store, results, task, controller, scene, fp)
         unsaved.clear()
 
     def ready() -> Iterator[Done]:
@@ -229,11 +241,11 @@ def stream_trials(spec: TrialSpec, requests: Sequence[tuple[Sequence[int], Seque
             j = owner[i]
             for r in results:
                 have[j][r.seed] = r
-            unsaved.extend(results)
+            unsaved.setdefault(specs[j].key, []).extend(results)
             left[j] -= 1
             done += len(results)
             _report(progress, done, total)
-            if here or len(unsaved) >= WRITE_EVERY:   # here: each trial is kept at once
+            if here or sum(map(len, unsaved.values())) >= WRITE_EVERY:   # here: at once
                 flush()
             if cancel is not None and cancel.is_set():
                 return
@@ -242,7 +254,12 @@ def stream_trials(spec: TrialSpec, requests: Sequence[tuple[Sequence[int], Seque
         flush()
 
 
-def run_trials(spec: TrialSpec, requests, executor=None, store: Store | None = None,
+def _presses(spec: TrialSpec) -> int:
+    """Presses per trial of ``spec``'s task."""
+    return sum(len(q) * c for q, c in zip(spec.task["sequences"], spec.task["counts"]))
+
+
+def run_trials(spec: TrialSpec | None, requests, executor=None, store: Store | None = None,
                progress: Progress | None = None, cancel=None) -> Trials:
     """``stream_trials`` collected: every request's TrialResults (None where cancelled)."""
     requests = list(requests)

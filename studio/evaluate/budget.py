@@ -217,10 +217,12 @@ def check_request(layout: Layout, baseline: Layout | None, budgets: Budgets, use
 
 def evaluate_population(layout: Layout, design: Design, task: str, user: str, trials: int,
                         seed: int, store: Store | None = None,
-                        progress: Callable[[int, int], None] | None = None) -> Population:
+                        progress: Callable[[int, int], None] | None = None,
+                        executor=None) -> Population:
     """Every person of the design on the same seeds (today: the one person the model is).
 
-    progress(done, total) counts trials over the people.
+    progress(done, total) counts trials over the people. executor: where the trials run
+    (``studio.evaluate.executors``; None: this process).
     """
     people = []
     total = trials * len(design.people)
@@ -229,7 +231,7 @@ def evaluate_population(layout: Layout, design: Design, task: str, user: str, tr
         # The person goes to the evaluation once it takes one (evaluation_task refuses
         # designs with people until then).
         ev = evaluate_cached(layout, task, user=user, trials=trials, seed=seed, store=store,
-                             progress=cb)
+                             progress=cb, executor=executor)
         people.append(PersonEvaluation(person, share, ev))
     return Population(layout.cells, tuple(people))
 
@@ -280,10 +282,12 @@ def judge(layout: Population, baseline: Population | None, budgets: Budgets,
 def check_layout(layout: Layout, budgets: Budgets, baseline: Layout | None = None,
                  user: str = "planner", trials: int = 10, seed: int = 0,
                  design: Design | None = None, store: Store | None = None,
-                 progress: Callable[[int, int], None] | None = None) -> CheckResult:
+                 progress: Callable[[int, int], None] | None = None,
+                 executor=None) -> CheckResult:
     """Evaluate ``layout`` (and ``baseline``) over ``trials`` paired seeds and judge the budgets.
 
-    progress(done, total) counts trials over both layouts and every person.
+    progress(done, total) counts trials over both layouts and every person. executor:
+    where the trials run (``studio.evaluate.executors``; None: this process).
     """
     design, task, trials = check_request(layout, baseline, budgets, user, trials, design)
     t0 = time.perf_counter()
@@ -293,7 +297,8 @@ def check_layout(layout: Layout, budgets: Budgets, baseline: Layout | None = Non
     pops = []
     for j, lay in enumerate(layouts):
         cb = (lambda d, _n, b=j * per_layout: progress(b + d, total)) if progress else None
-        pops.append(evaluate_population(lay, design, task, user, trials, seed, store, cb))
+        pops.append(evaluate_population(lay, design, task, user, trials, seed, store, cb,
+                                        executor))
     results = judge(pops[0], pops[1] if baseline is not None else None, budgets,
                     str(baseline) if baseline is not None else "")
     return CheckResult(design=design, user=pops[0].people[0].evaluation.user, task=task,

@@ -8,25 +8,30 @@ Trials come from the store when it holds them, so repeating a comparison is free
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Callable, Sequence
 
 from studio.cliargs import output_problem
-from studio.design.design import Design
+from studio.design.design import Design, Person
 from studio.design.geometry import Layout, LayoutError
 from studio.design.task import Task, get_task
 from studio.errors import StudioError
-from studio.evaluate.cached import evaluate_cached
+from studio.evaluate.batches import run_trials
+from studio.evaluate.cached import default_store
 from studio.evaluate.evaluation import (
     Evaluation,
     check_request,
     check_trials,
+    design_ident,
     effort_label,
     get_user,
+    summarize_trials,
 )
+from studio.evaluate.executors import executor_from_args
 from studio.evaluate.stats import FriedmanResult, PairTest, friedman, wilcoxon_pairs
 from studio.evaluate.store import Store
+from studio.evaluate.tasks import TrialSpec
 from studio.sim.scene import scene_for
 
 ALPHA = 0.05
@@ -146,24 +151,32 @@ def compare_layouts(layouts: Sequence[Layout], user: str = "planner",
                     task: str | Task | Design = "three",
                     trials: int = 30, seed: int = 0, store: Store | None = None,
                     progress: Callable[[int, int], None] | None = None,
-                    effort_model: str = "3cc-r") -> Comparison:
+                    effort_model: str = "3cc-r", *, executor=None,
+                    person: Person | None = None) -> Comparison:
     """Evaluate each layout on the same ``trials`` seeds and test the differences.
 
-    progress(done, total) counts trials over all layouts (cached trials count at once).
+    progress(done, total) counts trials over all layouts (cached trials count at once);
+    an exception it raises stops the comparison (what was simulated is stored).
+    executor: where the missing trials of every layout run, all at once
+    (``studio.evaluate.executors``; None: this process); person: whose body (None: the
+    model as built). Each evaluation's wall_s is the comparison's.
     """
     trials = check_trials(trials)
     layouts = check_layouts(layouts, task)
+    design = task if isinstance(task, Design) else None
     t = get_task(task)
     get_user(user, scene_for(t))   # fail on a bad user before any work
+    store = store if store is not None else default_store()
     t0 = time.perf_counter()
-    total = len(layouts) * trials
-    evals = []
-    for j, lay in enumerate(layouts):
-        cb = (lambda done, _n, base=j * trials: progress(base + done, total)) if progress else None
-        evals.append(evaluate_cached(lay.cells if isinstance(task, Design) else lay,
-                                     task if isinstance(task, Design) else t, user=user,
-                                     trials=trials, seed=seed,
-                                     effort_model=effort_model, store=store, progress=cb))
+    seeds = [seed + k for k in range(trials)]
+    got = run_trials(TrialSpec.of(t, user, person), [(lay.cells, seeds) for lay in layouts],
+                     executor, store, progress)
+    wall = time.perf_counter() - t0
+    evals = [replace(summarize_trials(lay, t, results, seed, effort_model, wall,
+                                      design_ident(design),
+                                      design.button_names if design else ()),
+                     store_hits=hits)
+             for lay, results, hits in zip(layouts, got.results, got.store_hits)]
     samples = [e.per_trial for e in evals]
     return Comparison(user=evals[0].user, task=t.name, trials=trials, seed=seed,
                       effort_model=effort_model, evaluations=tuple(evals),
@@ -218,10 +231,12 @@ def cli_compare(args) -> tuple[dict, str]:
     png = _check_png_path(args.png) if args.png else None
     store = Store()   # sessions/studio.sqlite, or $STUDIO_SESSIONS/studio.sqlite
     try:
-        with Progress("compare", total=len(layouts) * args.trials, unit="trial") as bar:
+        with executor_from_args(args) as executor, \
+                Progress("compare", total=len(layouts) * args.trials, unit="trial") as bar:
             result = compare_layouts(layouts, user=args.user, task=design, trials=args.trials,
                                      seed=args.seed, store=store, progress=bar.update_to,
-                                     effort_model=getattr(args, "effort", "3cc-r"))
+                                     effort_model=getattr(args, "effort", "3cc-r"),
+                                     executor=executor)
     finally:
         store.close()
     text = result.table()

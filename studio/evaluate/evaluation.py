@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import asdict, dataclass, field
-from typing import Callable
+from typing import Callable, Sequence
 
 import numpy as np
 
@@ -234,6 +234,16 @@ def costmap_task(design: Design | None = None, button: str | int | None = None) 
     return single_task(design.canvas, design.buttons[index].size)
 
 
+def cell_cost(cell: int, results: list[TrialResult], effort_model: str = "3cc-r") -> CellCost:
+    """A cost-map cell from its trials (one press from rest each)."""
+    ok = [r for r in results if r.success]
+    return CellCost(
+        cell=cell,
+        effort_mean=float(np.mean([r.effort_of(effort_model) for r in ok])) if ok else None,
+        success_rate=len(ok) / len(results),
+        time_s=float(np.mean([r.completion_time_s for r in ok])) if ok else None)
+
+
 def costmap(user: str = "planner", trials: int = 3, seed: int = 0, effort_model: str = "3cc-r",
             scene: Scene | None = None,
             progress: Callable[[int, int], None] | None = None,
@@ -245,35 +255,48 @@ def costmap(user: str = "planner", trials: int = 3, seed: int = 0, effort_model:
     process); person: whose body (None: the model as built); ``scene``: a scene of your
     own (this process only). A cancel returns the cells done so far.
     """
+    if scene is None:
+        return costmap_people([person], user, trials, seed, effort_model, progress, design,
+                              button, executor=executor, cancel=cancel)[0]
+    trials = check_trials(trials)
+    check_effort_model(effort_model)
+    task = costmap_task(design, button)
+    controller = get_user(user, scene)
+    out: list[CellCost] = []
+    for cell in range(task.canvas.n_cells):
+        if cancel is not None and cancel.is_set():
+            break
+        layout = Layout((cell,), task.canvas)
+        out.append(cell_cost(cell, [trial_of(run_rollout(scene, controller, layout, task,
+                                                         seed + k)) for k in range(trials)],
+                             effort_model))
+        if progress:
+            progress(cell + 1, task.canvas.n_cells)
+    return out
+
+
+def costmap_people(people: Sequence[Person | None], user: str = "planner", trials: int = 3,
+                   seed: int = 0, effort_model: str = "3cc-r",
+                   progress: Callable[[int, int], None] | None = None,
+                   design: Design | None = None, button: str | int | None = None, *,
+                   executor=None, cancel=None) -> list[list[CellCost]]:
+    """``costmap`` of each person (None: the model as built), every cell of every person
+    in one batch on ``executor``: one cost map per person, in order, on the same trial
+    seeds. progress(done, total) counts cells over the people. A cancel returns the
+    cells done so far (complete people first, in order)."""
     trials = check_trials(trials)
     check_effort_model(effort_model)
     task = costmap_task(design, button)
     n_cells = task.canvas.n_cells
     seeds = [seed + k for k in range(trials)]
-    out: list[CellCost] = []
-
-    def add(rs: list[TrialResult]) -> None:
-        ok = [r for r in rs if r.success]
-        out.append(CellCost(
-            cell=len(out),
-            effort_mean=float(np.mean([r.effort_of(effort_model) for r in ok])) if ok else None,
-            success_rate=len(ok) / len(rs),
-            time_s=float(np.mean([r.completion_time_s for r in ok])) if ok else None))
+    specs = [TrialSpec.of(task, user, p) for p in people]
+    requests = [((cell,), seeds, sp) for sp in specs for cell in range(n_cells)]
+    out: list[list[CellCost]] = [[] for _ in people]
+    for done in stream_trials(None, requests, executor, cancel=cancel):
+        who, cell = divmod(done.index, n_cells)
+        out[who].append(cell_cost(cell, done.results, effort_model))
         if progress:
-            progress(len(out), n_cells)
-
-    if scene is not None:
-        controller = get_user(user, scene)
-        for cell in range(n_cells):
-            if cancel is not None and cancel.is_set():
-                break
-            layout = Layout((cell,), task.canvas)
-            add([trial_of(run_rollout(scene, controller, layout, task, s)) for s in seeds])
-        return out
-    requests = [((cell,), seeds) for cell in range(n_cells)]
-    for done in stream_trials(TrialSpec.of(task, user, person), requests, executor,
-                              cancel=cancel):
-        add(done.results)
+            progress(done.index + 1, len(requests))
     return out
 
 

@@ -20,7 +20,11 @@ caller after the remaining tasks are stopped. Executors are context managers.
   importing studio never imports ray.
 - ``make_executor(kind, address, workers)``: what ``--executor local|ray
   --ray-address HOST:PORT`` ask for (``add_executor_arguments`` adds both flags to a
-  command's parser, ``executor_from_args`` builds the executor from its answer).
+  command's parser, ``executor_from_args`` builds the executor from its answer);
+  ``job_executor(config)`` does the same for a studio job's ``executor`` and
+  ``ray_address`` keys, in the job's process. ``studio.evaluate.cluster_probe`` asks
+  a short-lived process what a cluster offers (the Jobs tab), so the studio server
+  itself never joins a cluster.
 """
 
 from __future__ import annotations
@@ -533,6 +537,31 @@ def make_executor(kind: str = "local", address: str | None = None,
         raise ExecutorError("--executor ray needs --ray-address HOST:PORT "
                             "(the address `ray start --head` printed)")
     return RayExecutor(address)
+
+
+def job_executor_settings(config: dict) -> tuple[str, str | None]:
+    """(kind, address) of a studio job's config keys ``executor`` ('local', the default, or
+    'ray') and ``ray_address`` (HOST:PORT), checked without connecting (ExecutorError,
+    one line): the studio server checks them, the job process connects."""
+    kind = config.get("executor") or "local"
+    address = config.get("ray_address") or None
+    if kind not in KINDS:
+        raise ExecutorError(f"executor {kind!r} is not one of {', '.join(KINDS)}")
+    if kind == "ray":
+        if address is None:
+            raise ExecutorError("a job on a Ray cluster needs its address, HOST:PORT "
+                                "(the address `ray start --head` printed)")
+        check_address(address)
+        return kind, str(address).strip()
+    return kind, None
+
+
+def job_executor(config: dict) -> LocalExecutor | RayExecutor:
+    """The executor a studio job's config asks for (``job_executor_settings``), built in
+    the job's own process: only a job process joins a Ray cluster, never the server
+    (a process joined to a cluster dies when the cluster's head goes away)."""
+    kind, address = job_executor_settings(config)
+    return make_executor(kind, address)
 
 
 def add_executor_arguments(parser: argparse.ArgumentParser) -> None:

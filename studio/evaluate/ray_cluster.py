@@ -92,11 +92,12 @@ def _cluster_pids(temp_dir: str, root: int | None = None, known: set[int] = froz
     me = os.getpid()
     out = {pid for pid, (_, cmd) in procs.items() if pid != me and temp_dir.encode() in cmd}
     out |= {pid for pid in known if pid in procs}
-    if root is not None:
-        frontier = {root}
+    if root is not None:           # every descendant, also below members found by name
+        seen = frontier = {root}
         while frontier:
-            frontier = {pid for pid, (ppid, _) in procs.items() if ppid in frontier} - out
-            out |= frontier
+            frontier = {pid for pid, (ppid, _) in procs.items() if ppid in frontier} - seen
+            seen = seen | frontier
+        out |= seen - {me}
     return out
 
 

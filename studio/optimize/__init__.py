@@ -37,7 +37,11 @@ class OptimizeConfig:
     fresh_seeds: every evaluation draws new trial seeds (from seed and the evaluation's
     number, so a run repeats); a layout proposed again is simulated again and counts
     again; the method sees each draw, the result reports the layout with the best mean
-    over its draws (``objective.py`` explains)."""
+    over its draws (``objective.py`` explains). batch: layouts random and bo propose
+    at once, evaluated together on the executor (random proposes the same layouts in
+    the same order whatever the batch; bo asks Ax for a batch of trials, a different
+    search for each batch size); the other methods propose one at a time, exhaustive
+    everything at once."""
 
     method: str
     buttons: int = 3
@@ -47,6 +51,7 @@ class OptimizeConfig:
     seed: int = 0
     method_seed: int | None = None
     fresh_seeds: bool = False
+    batch: int = 1
 
 
 @dataclass(frozen=True)
@@ -108,7 +113,7 @@ def check_config(config: OptimizeConfig) -> None:
         raise OptimizeError("exhaustive search is for three buttons only: 5 buttons on 18 cells "
                             "have 18P5 = 1,028,160 ordered layouts; use --method heuristic, "
                             "bo, rl or random")
-    for name in ("budget", "trials"):
+    for name in ("budget", "trials", "batch"):
         v = getattr(config, name)
         if v is None and name == "budget":
             continue
@@ -125,11 +130,14 @@ def check_config(config: OptimizeConfig) -> None:
 
 
 def run_optimization(config: OptimizeConfig, progress=None, cancel=None,
-                     store=None) -> OptimizeResult:
+                     store=None, executor=None) -> OptimizeResult:
     """Run one method to its budget (or until ``cancel.is_set()``).
 
     progress(done, total, best_effort, best_layout) after each evaluation (total is
     the budget). store: a ``studio.evaluate.store.Store`` for the evaluation cache, or None.
+    executor: where layouts are simulated (``studio.evaluate.executors``; None: this
+    process, and local worker processes for the exhaustive search's prefix tree); the
+    result is the same on every executor.
     """
     from studio.optimize.base import SearchSpace, drive
     from studio.optimize.objective import Objective
@@ -141,16 +149,17 @@ def run_optimization(config: OptimizeConfig, progress=None, cancel=None,
     task = "five" if config.buttons == 5 else "three"
     objective = Objective(task, user=config.user, trials=config.trials, seed=config.seed,
                           budget=budget, store=store, progress=progress, cancel=cancel,
-                          fresh_seeds=config.fresh_seeds)
+                          fresh_seeds=config.fresh_seeds, executor=executor)
     space = SearchSpace(n_buttons=config.buttons, task=task, user=config.user,
                         trials=config.trials, seed=config.seed,
                         frequencies=objective.frequencies)
     method_seed = config.seed if config.method_seed is None else config.method_seed
+    opt.batch = config.batch
     opt.configure(space, budget, method_seed)
     cancelled = drive(opt, objective, max_proposals=_max_proposals(config.method, budget))
     extra = {"buttons": config.buttons, "user": config.user, "task": task,
              "trials": config.trials, "seed": config.seed, "method_seed": method_seed,
-             "budget": budget, "fresh_seeds": config.fresh_seeds,
+             "budget": budget, "fresh_seeds": config.fresh_seeds, "batch": config.batch,
              "simulation_s": objective.sim_seconds, "store_hits": objective.store_hits}
     for k, v in opt.extra().items():   # a method's facts never replace these (e.g. trials)
         extra.setdefault(k, v)
@@ -212,17 +221,23 @@ def cli_optimize(args) -> tuple[dict, str]:
                           "method-three or method-five (the optimizers move to design files next)")
     config = OptimizeConfig(method=args.method, buttons=buttons, user=args.user,
                             budget=args.budget, trials=args.trials, seed=args.seed,
-                            fresh_seeds=bool(getattr(args, "fresh_seeds", False)))
+                            fresh_seeds=bool(getattr(args, "fresh_seeds", False)),
+                            batch=getattr(args, "batch", 1))
     check_config(config)
     get_user(config.user)          # a missing RL policy fails here, before any work
+    from studio.evaluate.executors import executor_from_args
     store = _open_store()
-    with Progress(f"optimize {config.method}", unit="eval") as bar:
-        def progress(done, total, best_effort, best_layout):
-            bar.update_to(done, total, best=f"{best_effort:.3f}",
-                          layout=",".join(map(str, best_layout)))
-        result = run_optimization(config, progress=progress, store=store)
-    if store is not None:
-        store.close()
+    try:
+        with executor_from_args(args) as executor, \
+                Progress(f"optimize {config.method}", unit="eval") as bar:
+            def progress(done, total, best_effort, best_layout):
+                bar.update_to(done, total, best=f"{best_effort:.3f}",
+                              layout=",".join(map(str, best_layout)))
+            result = run_optimization(config, progress=progress, store=store,
+                                      executor=executor)
+    finally:
+        if store is not None:
+            store.close()
     payload = {**result.to_json(), "design": design.ident()}
     return payload, describe(result)
 

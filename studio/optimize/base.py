@@ -55,6 +55,7 @@ class Optimizer(ABC):
         self.seed = 0
         self._best: tuple[tuple[int, ...] | None, float] = (None, float("inf"))
         self.reported = 0
+        self.batch = 1          # layouts a method that can batch proposes at once
 
     @classmethod
     def default_budget_for(cls, n_buttons: int) -> int:

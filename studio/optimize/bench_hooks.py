@@ -82,3 +82,46 @@ def ui_agent_time_to_gap(gap: float = 0.02, seed: int = 0, budget: int | None = 
             "seconds": reached.get("seconds"), "evaluations": reached.get("evaluations"),
             "layout": reached.get("layout"), "run_wall_s": res.wall_s,
             "exhaustive_table_s": t_table}
+
+
+def exhaustive_cluster(budget: int = 816, workers: int = 2, repeats: int = 1) -> dict:
+    """The exhaustive search's first ``budget`` layouts (lexicographic: 816 = first button
+    in cells 0-2) with local worker processes and with Ray, ``workers`` of each.
+
+    Ray runs on a throwaway cluster of ``workers`` CPUs on loopback
+    (``studio.evaluate.ray_cluster.LocalCluster``, started before and stopped after, not
+    timed). Each wall time covers what a user waits for: building the executor (the
+    connection, for Ray), starting the workers and the search itself. Runs alternate
+    local, Ray, local, ... (``repeats`` of each, medians compared). ``ratio`` is Ray's
+    wall time over the local one; ``same`` says whether both found the same best layout
+    and F. Without Ray installed: ``{"skipped": why}``.
+    """
+    import importlib.util
+    import statistics
+
+    if importlib.util.find_spec("ray") is None:
+        return {"skipped": "ray is not installed: pip install -e '.[cluster]'"}
+    from studio.evaluate.executors import LocalExecutor, RayExecutor
+    from studio.evaluate.ray_cluster import LocalCluster
+    from studio.optimize import OptimizeConfig, run_optimization
+
+    config = OptimizeConfig("exhaustive", budget=budget)
+    walls: dict[str, list[float]] = {"local": [], "ray": []}
+    best: dict[str, tuple] = {}
+    with LocalCluster(num_cpus=workers) as cluster:
+        for _ in range(repeats):
+            for kind in ("local", "ray"):
+                t0 = time.perf_counter()
+                with (LocalExecutor(workers) if kind == "local"
+                      else RayExecutor(cluster.address)) as ex:
+                    res = run_optimization(config, executor=ex)
+                walls[kind].append(time.perf_counter() - t0)
+                found = (tuple(res.best_layout), res.best_effort, res.evaluations)
+                if best.setdefault(kind, found) != found:
+                    raise AssertionError(f"{kind} found {found}, then {best[kind]}")
+    local, ray = statistics.median(walls["local"]), statistics.median(walls["ray"])
+    return {"layouts": budget, "workers": workers, "repeats": repeats,
+            "local_wall_s": local, "ray_wall_s": ray, "ratio": ray / local,
+            "walls": walls, "same": best["local"] == best["ray"],
+            "best_layout": list(best["local"][0]), "best_effort": best["local"][1],
+            "ray_best_layout": list(best["ray"][0]), "ray_best_effort": best["ray"][1]}

@@ -119,7 +119,7 @@ class AxBO(Optimizer):
         if self.trials >= self.max_trials:
             return []
         t0 = time.perf_counter()
-        trials = self.client.get_next_trials(max_trials=1)
+        trials = self.client.get_next_trials(max_trials=max(1, min(max_n, self.batch)))
         self.gen_seconds.append(time.perf_counter() - t0)
         out = []
         for index, params in trials.items():

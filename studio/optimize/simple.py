@@ -51,18 +51,21 @@ class RandomSearch(Optimizer):
             self._queue = None
 
     def suggest(self, max_n: int = 1) -> list[tuple[int, ...]]:
-        if len(self.seen) >= min(self.budget, self.total):
-            return []
-        if self._queue is not None:
-            lay = self._queue[len(self.seen)]
-        else:
-            while True:
-                lay = tuple(int(c) for c in self.rng.choice(self.space.n_cells,
-                                                             self.space.n_buttons, replace=False))
-                if lay not in self.seen:
-                    break
-        self.seen.add(lay)
-        return [lay]
+        """The next ``min(max_n, batch)`` layouts of one fixed order (the same layouts in
+        the same order whatever the batch)."""
+        out = []
+        while len(out) < min(max_n, self.batch) and len(self.seen) < min(self.budget, self.total):
+            if self._queue is not None:
+                lay = self._queue[len(self.seen)]
+            else:
+                while True:
+                    lay = tuple(int(c) for c in self.rng.choice(
+                        self.space.n_cells, self.space.n_buttons, replace=False))
+                    if lay not in self.seen:
+                        break
+            self.seen.add(lay)
+            out.append(lay)
+        return out
 
     def extra(self) -> dict:
         return {"space_size": self.total}
