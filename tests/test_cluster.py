@@ -175,14 +175,18 @@ def test_an_unreachable_cluster_is_one_line_on_every_command(tmp_path):
         port = s.getsockname()[1]
     env = dict(os.environ, STUDIO_SESSIONS=str(tmp_path))
     flags = ["--executor", "ray", "--ray-address", f"127.0.0.1:{port}"]
-    for cmd in (["evaluate", "--layout", "8,9,10"], ["optimize", "--method", "random"],
+    commands = (["evaluate", "--layout", "8,9,10"], ["optimize", "--method", "random"],
                 ["compare", "--layout", "8,9,10", "--layout", "0,1,2"], ["costmap"],
                 ["check", "--layout", "8,9,10", "--max-effort", "9"],
-                ["report", "--layout", "8,9,10", "--out", str(tmp_path / "r.html")]):
-        p = studio(*cmd, *flags, env=env)
-        assert p.returncode == 2 and p.stdout == "", (cmd, p.stderr)
-        assert p.stderr.count("\n") == 1 and "Traceback" not in p.stderr, p.stderr
-        assert f"no Ray cluster answers at 127.0.0.1:{port}" in p.stderr, p.stderr
+                ["report", "--layout", "8,9,10", "--out", str(tmp_path / "r.html")])
+    running = [subprocess.Popen([sys.executable, "-m", "studio", *cmd, *flags], cwd=ROOT,
+                                env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                text=True) for cmd in commands]
+    for cmd, proc in zip(commands, running):
+        out, err = proc.communicate(timeout=600)
+        assert proc.returncode == 2 and out == "", (cmd, err)
+        assert err.count("\n") == 1 and "Traceback" not in err, err
+        assert f"no Ray cluster answers at 127.0.0.1:{port}" in err, err
 
 
 def test_the_jobs_tab_probe_asks_a_subprocess(cluster):

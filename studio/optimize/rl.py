@@ -133,6 +133,23 @@ def build_ppo(env, seed: int, cfg: UIAgentConfig):
                seed=seed, verbose=0, device="cpu")
 
 
+def _batched(base):
+    """``base`` (SB3's DummyVecEnv) that hands all its environments' actions of a step to
+    ``prefetch`` before stepping them one by one, so their layouts are scored together."""
+
+    class BatchedVecEnv(base):
+        def __init__(self, env_fns, prefetch):
+            super().__init__(env_fns)
+            self._prefetch = prefetch
+
+        def step_wait(self):
+            self._prefetch([tuple(int(c) for c in np.asarray(a).reshape(-1))
+                            for a in self.actions])
+            return super().step_wait()
+
+    return BatchedVecEnv
+
+
 class UIAgent(Optimizer):
     """PPO's proposals, one layout at a time, through the suggest/report interface."""
 
@@ -169,7 +186,9 @@ class UIAgent(Optimizer):
         self.envs = [UILayoutEnv(self._handoff, n_buttons=space.n_buttons,
                                  duplicate_penalty=penalty) for _ in range(self.cfg.n_envs)]
         env_iter = iter(self.envs)
-        self.vec = DummyVecEnv([lambda: next(env_iter) for _ in self.envs])
+        self._scored: dict[tuple[int, ...], list[LayoutScore]] = {}
+        self.vec = _batched(DummyVecEnv)([lambda: next(env_iter) for _ in self.envs],
+                                          self._prefetch)
         self.vec.seed(seed)
         self.model = build_ppo(self.vec, seed, self.cfg)
         self._done_steps = 0
@@ -178,12 +197,33 @@ class UIAgent(Optimizer):
         self._thread.start()
 
     # -- the learner thread -------------------------------------------------------------
+    def _prefetch(self, layouts: list[tuple[int, ...]]) -> None:
+        """Called by the VecEnv (learner thread) before its environments step: ask the
+        driver to score every valid layout of this step at once (one batch on the
+        executor); each environment's ``_handoff`` then takes its score."""
+        from studio.optimize.objective import is_valid
+
+        valid = [lay for lay in layouts if is_valid(lay, self.space.n_cells)]
+        if not valid:
+            return
+        self._to_driver.put(("layouts", valid))
+        for _ in valid:
+            kind, payload = self._to_agent.get()
+            if kind == "stop":
+                raise _Stop()
+            self._scored.setdefault(payload.layout, []).append(payload)
+
     def _handoff(self, layout: tuple[int, ...]) -> LayoutScore:
-        """Called by the env (learner thread): ask the driver to score ``layout``."""
-        self._to_driver.put(("layout", tuple(layout)))
-        kind, payload = self._to_agent.get()
-        if kind == "stop":
-            raise _Stop()
+        """Called by the env (learner thread): the score of ``layout`` (prefetched for the
+        whole step by ``_prefetch``)."""
+        scored = self._scored.get(tuple(layout))
+        if scored:
+            payload = scored.pop(0)
+        else:                            # not prefetched: ask for this one alone
+            self._to_driver.put(("layouts", [tuple(layout)]))
+            kind, payload = self._to_agent.get()
+            if kind == "stop":
+                raise _Stop()
         if payload.layout not in self._seen:
             self._seen.add(payload.layout)
             self._last_new_step = self.model.num_timesteps
@@ -224,8 +264,8 @@ class UIAgent(Optimizer):
     # -- the optimizer interface --------------------------------------------------------
     def suggest(self, max_n: int = 1) -> list[tuple[int, ...]]:
         kind, payload = self._to_driver.get()
-        if kind == "layout":
-            return [payload]
+        if kind == "layouts":
+            return list(payload)
         if kind == "error":
             raise payload
         return []
@@ -244,7 +284,7 @@ class UIAgent(Optimizer):
                 kind, _ = self._to_driver.get(timeout=0.1)
             except queue.Empty:
                 continue
-            if kind == "layout":
+            if kind == "layouts":
                 self._to_agent.put(("stop", None))
         self._thread.join()
         self._thread = None
