@@ -40,7 +40,7 @@ os.dup2(2, 1)                 # whatever Ray prints goes to stderr; stdout holds
 from studio.evaluate.scale import measure, project
 from studio.optimize.bench_hooks import exhaustive_cluster
 m = measure("docs/designs/settings-panel.toml")
-data = {"measured": m, "projection": project(m), "exhaustive": exhaustive_cluster()}
+data = {"measured": m, "projection": project(m), "exhaustive": exhaustive_cluster(repeats=2)}
 os.dup2(out, 1)
 print(json.dumps(data))
 """
@@ -68,7 +68,7 @@ def render_cluster(d: dict) -> dict[str, str]:
         ("per-task overhead, local processes (2 workers)", f"{m['overhead_ms']['local']:.2f} ms"),
         (f"exhaustive search, {m['design']!r}: seconds per layout on one CPU "
          f"({m['sample_chunks']} chunks spread over the search, {m['sample_layouts']} layouts, "
-         "1 trial)", f"{ex['s_per_layout']:.3f} s"),
+         f"1 trial; median of {m['rounds']} rounds)", f"{ex['s_per_layout']:.3f} s"),
         ("exhaustive search: layouts per second on 1 / 2 CPUs",
          f"{ex['layouts_per_s']['1']:.2f} / {ex['layouts_per_s']['2']:.2f} "
          f"(e = {ex['efficiency']:.2f})"),
@@ -93,14 +93,16 @@ def render_cluster(d: dict) -> dict[str, str]:
         shown = (f"{tasks:,}" if isinstance(tasks, int)
                  else " / ".join(f"{tasks[p]:,}" for p in cpus))
         lines.append(f"| {row['job']} | {shown} | "
-                     + " | ".join(duration(row["wall_s"][p]) for p in cpus) + " |")
+                     + " | ".join(f"{duration(row['wall_s'][p])} "
+                                  f"({duration(row['wall_s_e1'][p])})" for p in cpus) + " |")
     projection = "\n".join(lines + [""])
     if "skipped" in x:
         ratio = f"not measured ({x['skipped']})"
     else:
         same = (f"the same best layout {','.join(map(str, x['best_layout']))} and F "
                 f"{x['best_effort']:.4f}" if x["same"] else "DIFFERENT best layouts")
-        ratio = (f"{x['layouts']:,} layouts on {x['workers']} workers: local processes "
+        ratio = (f"{x['layouts']:,} layouts on {x['workers']} workers, median of "
+                 f"{x['repeats']} alternating runs each: local processes "
                  f"{x['local_wall_s']:.1f} s, Ray {x['ray_wall_s']:.1f} s, ratio "
                  f"{x['ratio']:.2f}; {same}")
     return {"inputs": inputs, "projection": projection, "ratio": ratio}

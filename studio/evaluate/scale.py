@@ -1,8 +1,8 @@
 """Scale on paper: what a batch costs here, per task, projected to clusters of 8 to 512 CPUs.
 
 ``measure(design)`` measures on this machine, on throwaway loopback Ray clusters of one
-and of two CPUs (``ray_cluster.LocalCluster``), every worker warmed first (its scene and
-planner built):
+and of two CPUs (``ray_cluster.LocalCluster``) side by side, in alternating rounds
+(medians kept), every worker warmed first (its scene and planner built):
 
 - ``overhead_ms``: wall milliseconds per no-op task, Ray and local processes, 2 workers;
 - ``exhaustive``: a sample of the design's exhaustive-search chunks (``batches.tree_chunks``,
@@ -32,7 +32,6 @@ import math
 import os
 import statistics
 import time
-from contextlib import ExitStack
 
 from studio.design.design import load_design
 from studio.design.space import LayoutSpace
@@ -87,9 +86,15 @@ def sample_chunks(design, n: int) -> tuple[list[list[tuple[int, ...]]], int, int
     return chunks[::step][:n], len(chunks), sum(len(c) for c in chunks)
 
 
-def measure(design_path: str = "docs/designs/settings-panel.toml", chunks: int = 8,
-            costmap_trials: int = 3, overhead_tasks: int = 2000) -> dict:
-    """The measured inputs of ``project`` (see the module), with the machine's load."""
+def measure(design_path: str = "docs/designs/settings-panel.toml", chunks: int = 6,
+            costmap_trials: int = 3, overhead_tasks: int = 2000, rounds: int = 3) -> dict:
+    """The measured inputs of ``project`` (see the module), with the machine's load.
+
+    Both clusters (one CPU, two CPUs) run side by side; ``rounds`` rounds alternate
+    between them (one, two, one, two, ...), each on freshly connected and warmed
+    workers, and the medians are kept, so load that comes and goes on this shared
+    machine weighs on both alike.
+    """
     from studio.evaluate.bench_hooks import executor_overhead
     from studio.evaluate.executors import RayExecutor
     from studio.evaluate.ray_cluster import LocalCluster
@@ -108,31 +113,32 @@ def measure(design_path: str = "docs/designs/settings-panel.toml", chunks: int =
                  "layouts": n_layouts, "chunks": n_chunks,
                  "sample_chunks": len(sample), "sample_layouts": sum(len(c) for c in sample),
                  "costmap_cells": len(cm_items), "costmap_trials": costmap_trials,
-                 "load_before": list(os.getloadavg())}
-    runs: dict = {}
-    for cpus in (1, 2):
-        with ExitStack() as stack:
-            cluster = stack.enter_context(LocalCluster(num_cpus=cpus))
-            ex = stack.enter_context(RayExecutor(cluster.address))
-            warmup = _warm(ex, [tree_spec, cm_spec], cpus)
-            runs[cpus] = {"warmup_s": warmup,
-                          "tree_wall_s": _wall(ex, tree_chunk, tree_items),
-                          "costmap_wall_s": _wall(ex, layout_trials, cm_items)}
-            if cpus == 2:
-                walls = [_wall(ex, _noop, range(overhead_tasks)) for _ in range(3)]
-                runs[cpus]["noop_ms"] = statistics.median(walls) / overhead_tasks * 1e3
+                 "rounds": rounds, "load_before": list(os.getloadavg())}
+    runs: dict[int, list[dict]] = {1: [], 2: []}
+    noop: list[float] = []
+    with LocalCluster(num_cpus=1) as one, LocalCluster(num_cpus=2) as two:
+        for _ in range(rounds):
+            for cpus, cluster in ((1, one), (2, two)):
+                with RayExecutor(cluster.address) as ex:
+                    warmup = _warm(ex, [tree_spec, cm_spec], cpus)
+                    runs[cpus].append({"warmup_s": warmup,
+                                       "tree_wall_s": _wall(ex, tree_chunk, tree_items),
+                                       "costmap_wall_s": _wall(ex, layout_trials, cm_items)})
+                    if cpus == 2:
+                        noop.append(_wall(ex, _noop, range(overhead_tasks)) / overhead_tasks)
     local = executor_overhead("local", n=overhead_tasks, workers=2)
+    med = {c: {k: statistics.median(r[k] for r in runs[c]) for k in runs[c][0]} for c in runs}
     layouts, trials = out["sample_layouts"], len(cm_items) * costmap_trials
-    out["runs"] = runs
-    out["overhead_ms"] = {"ray": runs[2]["noop_ms"], "local": local["per_task_ms"]}
-    out["warmup_s"] = runs[2]["warmup_s"]
+    out["runs"] = {str(c): runs[c] for c in runs}
+    out["overhead_ms"] = {"ray": statistics.median(noop) * 1e3, "local": local["per_task_ms"]}
+    out["warmup_s"] = med[2]["warmup_s"]
     out["exhaustive"] = {
-        "s_per_layout": runs[1]["tree_wall_s"] / layouts,
-        "layouts_per_s": {str(c): layouts / runs[c]["tree_wall_s"] for c in (1, 2)},
+        "s_per_layout": med[1]["tree_wall_s"] / layouts,
+        "layouts_per_s": {str(c): layouts / med[c]["tree_wall_s"] for c in (1, 2)},
         "layouts_per_chunk": layouts / len(sample)}
     out["costmap"] = {
-        "s_per_trial": runs[1]["costmap_wall_s"] / trials,
-        "trials_per_s": {str(c): trials / runs[c]["costmap_wall_s"] for c in (1, 2)}}
+        "s_per_trial": med[1]["costmap_wall_s"] / trials,
+        "trials_per_s": {str(c): trials / med[c]["costmap_wall_s"] for c in (1, 2)}}
     for k in ("exhaustive", "costmap"):
         rate = out[k]["layouts_per_s" if k == "exhaustive" else "trials_per_s"]
         out[k]["efficiency"] = rate["2"] / (2 * rate["1"])
@@ -160,29 +166,29 @@ def costmap_tasks(cells: int, people: int, trials: int, cpus: int) -> tuple[int,
 
 
 def project(m: dict, cpus: tuple[int, ...] = CPUS) -> list[dict]:
-    """Projected wall seconds of each job on each CPU count (see the module's formula)."""
+    """Projected wall seconds of each job on each CPU count (see the module's formula):
+    ``wall_s`` with the measured e, ``wall_s_e1`` with e = 1 (CPUs that do not slow each
+    other down)."""
     o = m["overhead_ms"]["ray"] / 1e3
     ex, cm = m["exhaustive"], m["costmap"]
     chunk = ex["layouts_per_chunk"]
     unconstrained = math.perm(m["cells"], m["buttons"])
-    jobs = [
-        (f"exhaustive search, {m['layouts']:,} layouts (the design's constraints)",
-         m["chunks"]),
-        (f"exhaustive search, {unconstrained:,} layouts (no constraints)",
-         math.ceil(unconstrained / chunk)),
-    ]
     rows = []
     t = chunk * ex["s_per_layout"]
-    for name, n in jobs:
+    for name, n in ((f"exhaustive search, {m['layouts']:,} layouts (the design's constraints)",
+                     m["chunks"]),
+                    (f"exhaustive search, {unconstrained:,} layouts (no constraints)",
+                     math.ceil(unconstrained / chunk))):
         rows.append({"job": name, "tasks": n, "task_s": t,
-                     "wall_s": {str(p): wall_s(n, t, p, ex["efficiency"], o) for p in cpus}})
-    walls, tasks = {}, {}
+                     "wall_s": {str(p): wall_s(n, t, p, ex["efficiency"], o) for p in cpus},
+                     "wall_s_e1": {str(p): wall_s(n, t, p, 1.0, o) for p in cpus}})
+    row: dict = {"job": f"cost maps of a {PEOPLE}-person population, {m['costmap_cells']} "
+                        f"cells x {m['costmap_trials']} trials each",
+                 "tasks": {}, "task_s": None, "wall_s": {}, "wall_s_e1": {}}
     for p in cpus:
         n, per_task = costmap_tasks(m["costmap_cells"], PEOPLE, m["costmap_trials"], p)
-        tasks[str(p)] = n
-        walls[str(p)] = wall_s(n, per_task * cm["s_per_trial"], p, cm["efficiency"], o)
-    rows.append({"job": f"cost maps of a {PEOPLE}-person population, {m['costmap_cells']} cells x "
-                        f"{m['costmap_trials']} trials each",
-                 "tasks": tasks, "task_s": None, "wall_s": walls})
+        row["tasks"][str(p)] = n
+        row["wall_s"][str(p)] = wall_s(n, per_task * cm["s_per_trial"], p, cm["efficiency"], o)
+        row["wall_s_e1"][str(p)] = wall_s(n, per_task * cm["s_per_trial"], p, 1.0, o)
+    rows.append(row)
     return rows
-
