@@ -150,3 +150,14 @@ def test_a_jobs_executor_settings_are_checked_without_joining(config, says):
     assert job_executor_settings({}) == ("local", None)
     assert job_executor_settings({"executor": "ray", "ray_address": " 10.0.0.5:6379 "}) == \
         ("ray", "10.0.0.5:6379")
+
+
+def test_the_bench_cluster_section_skips_with_one_line_without_ray(monkeypatch):
+    import sys
+
+    from studio.bench import run_bench
+
+    monkeypatch.setitem(sys.modules, "ray", None)          # `import ray` now fails
+    out, text = run_bench(only=("cluster",))
+    assert out["cluster"] == {"skipped": "ray is not installed: pip install -e '.[cluster]'"}
+    assert text == "cluster: skipped (ray is not installed: pip install -e '.[cluster]')"

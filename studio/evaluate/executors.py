@@ -259,6 +259,15 @@ def check_address(text: str | None) -> tuple[str, int]:
     return host, int(port)
 
 
+def ray_installed() -> bool:
+    """Whether ``ray`` can be imported here (without importing it)."""
+    import importlib.util
+    try:
+        return importlib.util.find_spec("ray") is not None
+    except ValueError:          # sys.modules["ray"] is None: importing it is refused
+        return False
+
+
 def _import_ray():
     try:
         import ray

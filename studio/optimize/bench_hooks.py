@@ -96,12 +96,12 @@ def exhaustive_cluster(budget: int = 816, workers: int = 2, repeats: int = 1) ->
     wall time over the local one; ``same`` says whether both found the same best layout
     and F. Without Ray installed: ``{"skipped": why}``.
     """
-    import importlib.util
     import statistics
 
-    if importlib.util.find_spec("ray") is None:
-        return {"skipped": "ray is not installed: pip install -e '.[cluster]'"}
-    from studio.evaluate.executors import LocalExecutor, RayExecutor
+    from studio.evaluate.executors import INSTALL_HINT, LocalExecutor, RayExecutor, ray_installed
+
+    if not ray_installed():
+        return {"skipped": f"ray is not installed: {INSTALL_HINT}"}
     from studio.evaluate.ray_cluster import LocalCluster
     from studio.optimize import OptimizeConfig, run_optimization
 
