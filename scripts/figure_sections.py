@@ -51,6 +51,8 @@ def run_cluster(r: Runner) -> dict:
 
 
 def duration(s: float) -> str:
+    if s < 1:
+        return f"{s * 1e3:.0f} ms"
     if s < 100:
         return f"{s:.0f} s" if s >= 10 else f"{s:.1f} s"
     if s < 2 * 3600:
