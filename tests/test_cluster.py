@@ -123,6 +123,19 @@ def test_trials_population_cost_maps_and_comparisons_are_the_same_on_ray(ray_ex,
         s.close()
 
 
+def test_random_bo_and_ui_agent_batches_on_ray_give_the_runs_of_this_process(ray_ex):
+    from studio.optimize import OptimizeConfig, run_optimization
+
+    for config in (OptimizeConfig("random", budget=6, batch=3, seed=1),
+                   OptimizeConfig("bo", budget=4, batch=2, seed=1),
+                   OptimizeConfig("rl", budget=12, seed=1),        # a batch per PPO step
+                   OptimizeConfig("random", budget=4, seed=1, fresh_seeds=True, batch=2)):
+        here = run_optimization(config)
+        there = run_optimization(config, executor=ray_ex)
+        assert (there.best_layout, there.best_effort, there.history) == \
+            (here.best_layout, here.best_effort, here.history), config.method
+
+
 def test_a_killed_ray_worker_is_retried_and_the_search_ends_the_same(
         cluster, ray_ex, local_search, caplog):
     from studio.optimize import OptimizeConfig, run_optimization
