@@ -62,11 +62,13 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--json", action="store_true")
 
     from studio.optimize import EXTRA_METHODS, METHODS
-    o = _sub(sub, "optimize", "search for the layout with the least effort")
+    o = _sub(sub, "optimize", "search the design's feasible layouts for the least effort")
     o.add_argument("--method", required=True, help=" | ".join(METHODS + EXTRA_METHODS))
     o.add_argument("--buttons", type=cliargs.int_choice(3, 5), default=None,
-                   help="3 | 5: the method's three- or five-button design (default 3)")
-    _design_arg(o)
+                   help="3 | 5: the method's three- or five-button design (default 3; "
+                        "not with --design)")
+    _design_arg(o, "a design file (.toml/.json) or built-in name: every method proposes only "
+                   "layouts its constraints allow; default: the method's three-button design")
     o.add_argument("--user", default="planner", help="planner | rl")
     o.add_argument("--budget", type=cliargs.budget, default=None,
                    help=f"evaluations (distinct layouts), 1-{cliargs.BUDGET_MAX:,} "

@@ -315,7 +315,7 @@ def test_the_jobs_tab_offers_what_runs_for_the_button_count(app):
     assert "exhaustive" in jobs.gui_method.options
     # What can only fail is refused before any process starts, with the reason.
     assert jobs.start_job("exhaustive", 5, 10) is None
-    assert "three buttons only" in jobs.gui_message.content
+    assert "1,028,160 feasible layouts" in jobs.gui_message.content
     assert app.store.list_jobs() == []
 
 

@@ -213,3 +213,24 @@ def test_repair_keeps_a_feasible_layout_and_moves_only_what_breaks_a_rule():
     fixed = space.repair((20, 0, 2, 3))          # ok not on its pin, cancel on a forbidden cell
     assert space.is_feasible(fixed) and fixed[0] == 21 and fixed[2:] == (2, 3)
     assert space.is_feasible(space.default_layout())
+
+
+def test_the_method_designs_start_from_their_static_layouts():
+    assert LayoutSpace(builtin_design("method-three")).default_layout() == (8, 9, 10)
+    assert LayoutSpace(builtin_design("method-five")).default_layout() == (8, 9, 10, 14, 15)
+
+
+def test_usable_cells_leave_out_what_other_buttons_take():
+    space = LayoutSpace(load_design(PANEL))
+    assert space.usable(0) == (21,)                      # ok's pin
+    assert 21 not in space.usable(1) and 0 not in space.usable(1)
+    assert len(space.usable(1)) == 27                    # 32 - 4 forbidden - ok's cell
+    three = LayoutSpace(builtin_design("method-three"))
+    assert all(three.usable(b) == tuple(range(18)) for b in range(3))
+
+
+def test_sampling_without_pins_or_allowed_lists_is_one_draw_of_distinct_cells():
+    space = LayoutSpace(builtin_design("method-five"))   # the method's random search's draw
+    a, b = np.random.default_rng(3), np.random.default_rng(3)
+    for _ in range(5):
+        assert space.sample(a) == tuple(int(c) for c in b.choice(18, 5, replace=False))

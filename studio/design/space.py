@@ -19,10 +19,15 @@ from typing import Iterator, Sequence
 
 import numpy as np
 
-from studio.design.design import Design
+from studio.design.design import Design, builtin_design
 from studio.design.geometry import LayoutError
 
 EXHAUSTIVE_LIMIT = 250_000     # layouts an exhaustive search may enumerate
+
+#: The method's static baselines, the default layouts of its two designs: the centred
+#: row (8, 9, 10), and for five buttons the same row plus the two cells under its first
+#: two (14, 15), i.e. the canvas's centre filled in reading order.
+METHOD_LAYOUTS = {"method-three": (8, 9, 10), "method-five": (8, 9, 10, 14, 15)}
 
 
 def falling(k: int, m: int) -> int:
@@ -45,6 +50,7 @@ class LayoutSpace:
                            if set(self.options[b]) == self.free_cells)
         self._restricted = tuple(b for b in range(self.n_buttons) if b not in self._free)
         self._count = lru_cache(maxsize=1 << 16)(self._completions)
+        self._usable: tuple[tuple[int, ...], ...] | None = None
 
     # -- checking ------------------------------------------------------------------------
     def why_infeasible(self, cells: Sequence[int]) -> str | None:
@@ -122,6 +128,20 @@ class LayoutSpace:
         free_left = sum(1 for b in self._free if b not in fixed)
         return self._count(restricted, frozenset(fixed.values()), free_left)
 
+    def usable(self, button: int) -> tuple[int, ...]:
+        """The cells ``button`` holds in at least one feasible layout, ascending: its
+        allowed cells less those the others' constraints take (a cell pinned to another
+        button, for example). What a search method chooses from for that button."""
+        if self._usable is None:
+            self._usable = tuple(tuple(c for c in self.options[b] if self._count_given({b: c}))
+                                 for b in range(self.n_buttons))
+        return self._usable[button]
+
+    @property
+    def unconstrained(self) -> bool:
+        """Every button may use every cell (only distinctness is asked)."""
+        return not self._restricted and len(self.free_cells) == self.n_cells
+
     # -- enumerating and sampling --------------------------------------------------------
     def enumerate(self) -> Iterator[tuple[int, ...]]:
         """Every feasible layout, in lexicographic order of the cells."""
@@ -145,7 +165,17 @@ class LayoutSpace:
         yield from rec(0)
 
     def sample(self, rng: np.random.Generator) -> tuple[int, ...]:
-        """One layout drawn uniformly from the feasible ones (exact conditional counts)."""
+        """One layout drawn uniformly from the feasible ones (exact conditional counts).
+
+        Without pinned or allowed buttons every ordered choice of distinct free cells is
+        feasible: one ``rng.choice`` of them without replacement (the same draw as before
+        designs had constraints, so the method's random searches repeat).
+        """
+        if not self._restricted:
+            if len(self.free_cells) < self.n_buttons:
+                raise LayoutError(f"design {self.design.name!r} has no feasible layout")
+            cells = np.array(sorted(self.free_cells))
+            return tuple(int(c) for c in rng.choice(cells, self.n_buttons, replace=False))
         fixed: dict[int, int] = {}
         for b in range(self.n_buttons):
             choices = [c for c in self.options[b] if c not in fixed.values()]
@@ -180,7 +210,12 @@ class LayoutSpace:
         return tuple(int(c) for c in picked[np.argsort(rows)])
 
     def default_layout(self) -> tuple[int, ...]:
-        """A feasible starting layout: buttons in a row from the grid's centre (then repaired)."""
+        """A feasible starting layout (the static baseline): buttons in a row from the grid's
+        centre, then repaired; the method's designs keep their static layouts
+        (``METHOD_LAYOUTS``)."""
+        for name, cells in METHOD_LAYOUTS.items():
+            if self.design.hash == builtin_design(name).hash:
+                return cells
         canvas = self.design.canvas
         mid_row = (canvas.rows - 1) // 2
         start = mid_row * canvas.cols + max(0, (canvas.cols - self.n_buttons) // 2)

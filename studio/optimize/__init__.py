@@ -3,14 +3,20 @@
 The studio runs any method as a background job through this API::
 
     from studio.optimize import OptimizeConfig, run_optimization
-    result = run_optimization(OptimizeConfig("bo", budget=40), progress=cb, cancel=event)
+    result = run_optimization(OptimizeConfig("bo", design=design, budget=40),
+                              progress=cb, cancel=event)
     result.best_layout, result.best_effort, result.history
 
-Every method is one ``Optimizer`` (``base.py``: configure, suggest, report, best)
-driven against one ``Objective`` (``objective.py``: mean F over seeded trials,
-cached, budgeted, cancellable). ``budget`` counts evaluations, i.e. distinct
-simulated layouts, the same unit for every method. Besides ``METHODS`` the
-five-button baseline ``heuristic`` (``heuristic.py``) runs through the same API.
+Every method works on a design (``studio.design.design.Design``; ``buttons=3|5``
+names the method's two) and proposes only its feasible layouts
+(``studio.design.space.LayoutSpace``; BO may also propose a layout with a repeated
+cell, told a penalty without a simulation). Every method is one ``Optimizer``
+(``base.py``: configure, suggest, report, best) driven against one ``Objective``
+(``objective.py``: mean F over seeded trials of the design's task, cached,
+budgeted, cancellable). ``budget`` counts evaluations, i.e. distinct simulated
+layouts, the same unit for every method (at most the design's feasible layouts).
+Besides ``METHODS`` the baseline ``heuristic`` (``heuristic.py``) runs through the
+same API.
 """
 
 from __future__ import annotations
@@ -18,21 +24,22 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass, field
 
-from studio.errors import StudioError
+from studio.design.design import Design
+from studio.optimize.errors import OptimizeError
 
 METHODS = ("static", "random", "exhaustive", "bo", "rl")
 EXTRA_METHODS = ("heuristic",)
 BUTTONS = (3, 5)
 
 
-class OptimizeError(StudioError):
-    """An optimization that cannot run as asked (method, buttons, budget)."""
-
-
 @dataclass(frozen=True)
 class OptimizeConfig:
-    """What to optimize. budget: evaluations (distinct simulated layouts); None = the
-    method's default. trials: seeded trials per evaluation (trial k uses seed + k).
+    """What to optimize. design: a Design, a design file or a built-in name; None: the
+    method's design with ``buttons`` (3, the default, or 5) buttons; with a design,
+    ``buttons`` is None or its number of buttons. budget: evaluations (distinct
+    simulated layouts); None = the method's default; never more than the design's
+    feasible layouts (except with fresh seeds). trials: seeded trials per evaluation
+    (trial k uses seed + k).
     seed: the trial seed and, unless ``method_seed`` is given, the method's own seed.
     fresh_seeds: every evaluation draws new trial seeds (from seed and the evaluation's
     number, so a run repeats); a layout proposed again is simulated again and counts
@@ -40,13 +47,14 @@ class OptimizeConfig:
     over its draws (``objective.py`` explains)."""
 
     method: str
-    buttons: int = 3
+    buttons: int | None = None
     user: str = "planner"
     budget: int | None = None
     trials: int = 1
     seed: int = 0
     method_seed: int | None = None
     fresh_seeds: bool = False
+    design: Design | str | None = None
 
 
 @dataclass(frozen=True)
@@ -97,17 +105,38 @@ def get_optimizer(method: str):
                         f"{', '.join(METHODS + EXTRA_METHODS)}")
 
 
-def check_config(config: OptimizeConfig) -> None:
-    """Refuse a bad config before any work (one clear message naming the value)."""
+def config_design(config: OptimizeConfig) -> Design:
+    """The design a config optimizes (OptimizeError or DesignError naming a bad value)."""
+    from studio.design.design import TASK_BUILTINS, builtin_design, load_design
+
+    b = config.buttons
+    if b is not None and (isinstance(b, bool) or not isinstance(b, int)):
+        raise OptimizeError(f"{b!r} buttons is not a number of buttons; expected 3 or 5")
+    if config.design is None:
+        if b is not None and b not in BUTTONS:
+            raise OptimizeError(f"{b!r} buttons is not supported; expected 3 or 5 (the "
+                                "method's designs), or a design")
+        return builtin_design(TASK_BUILTINS["five" if b == 5 else "three"])
+    design = config.design if isinstance(config.design, Design) else load_design(config.design)
+    if b is not None and b != design.n_buttons:
+        raise OptimizeError(f"{b} buttons, but design {design.name!r} has {design.n_buttons}; "
+                            "expected no buttons or the design's")
+    return design
+
+
+def check_config(config: OptimizeConfig) -> Design:
+    """Refuse a bad config before any work (one clear message naming the value); returns
+    the config's design."""
+    from studio.design.space import LayoutSpace
+
     if config.method not in METHODS + EXTRA_METHODS:
         raise OptimizeError(f"unknown method {config.method!r}; expected one of "
                             f"{', '.join(METHODS + EXTRA_METHODS)}")
-    if isinstance(config.buttons, bool) or config.buttons not in BUTTONS:
-        raise OptimizeError(f"{config.buttons!r} buttons is not supported; expected 3 or 5")
-    if config.method == "exhaustive" and config.buttons != 3:
-        raise OptimizeError("exhaustive search is for three buttons only: 5 buttons on 18 cells "
-                            "have 18P5 = 1,028,160 ordered layouts; use --method heuristic, "
-                            "bo, rl or random")
+    design = config_design(config)
+    if config.method == "exhaustive":
+        refusal = LayoutSpace(design).exhaustive_refusal()
+        if refusal is not None:
+            raise OptimizeError(refusal)
     for name in ("budget", "trials"):
         v = getattr(config, name)
         if v is None and name == "budget":
@@ -122,6 +151,7 @@ def check_config(config: OptimizeConfig) -> None:
     from studio.users import USERS, UserError
     if config.user not in USERS:
         raise UserError(f"unknown user {config.user!r}; expected one of {', '.join(USERS)}")
+    return design
 
 
 def run_optimization(config: OptimizeConfig, progress=None, cancel=None,
@@ -134,27 +164,33 @@ def run_optimization(config: OptimizeConfig, progress=None, cancel=None,
     from studio.optimize.base import SearchSpace, drive
     from studio.optimize.objective import Objective
 
-    check_config(config)
+    design = check_config(config)
     t0 = time.perf_counter()
     opt = get_optimizer(config.method)
-    budget = config.budget if config.budget is not None else opt.default_budget_for(config.buttons)
-    task = "five" if config.buttons == 5 else "three"
-    objective = Objective(task, user=config.user, trials=config.trials, seed=config.seed,
-                          budget=budget, store=store, progress=progress, cancel=cancel,
+    objective = Objective(design, user=config.user, trials=config.trials, seed=config.seed,
+                          store=store, progress=progress, cancel=cancel,
                           fresh_seeds=config.fresh_seeds)
-    space = SearchSpace(n_buttons=config.buttons, task=task, user=config.user,
-                        trials=config.trials, seed=config.seed,
+    layouts = objective.space
+    space = SearchSpace(design=design, layouts=layouts, task=objective.task.name,
+                        user=config.user, trials=config.trials, seed=config.seed,
                         frequencies=objective.frequencies)
+    budget = config.budget if config.budget is not None else opt.default_budget_for(space)
+    if not config.fresh_seeds:         # no more evaluations than feasible layouts
+        budget = min(budget, layouts.count())
+    objective.budget = budget
     method_seed = config.seed if config.method_seed is None else config.method_seed
     opt.configure(space, budget, method_seed)
     cancelled = drive(opt, objective, max_proposals=_max_proposals(config.method, budget))
-    extra = {"buttons": config.buttons, "user": config.user, "task": task,
-             "trials": config.trials, "seed": config.seed, "method_seed": method_seed,
-             "budget": budget, "fresh_seeds": config.fresh_seeds,
-             "simulation_s": objective.sim_seconds, "store_hits": objective.store_hits}
+    extra = {"design": design.ident(), "buttons": design.n_buttons, "user": config.user,
+             "task": objective.task.name, "trials": config.trials, "seed": config.seed,
+             "method_seed": method_seed, "budget": budget, "fresh_seeds": config.fresh_seeds,
+             "feasible_layouts": layouts.count(),
+             "simulation_s": objective.sim_seconds, "store_hits": objective.store_hits,
+             "simulated_layouts": len(objective.simulated),
+             "repeated_cell_proposals": objective.repeated_cells}
     for k, v in opt.extra().items():   # a method's facts never replace these (e.g. trials)
         extra.setdefault(k, v)
-    if config.buttons == 5 and objective.best_layout is not None:
+    if space.frequency_weighted and objective.best_layout is not None:
         s = objective.cache[objective.best_layout]
         extra["frequencies"] = list(objective.frequencies)
         extra["weighted_effort"] = float(sum(p * f for p, f in zip(objective.frequencies,
@@ -162,25 +198,24 @@ def run_optimization(config: OptimizeConfig, progress=None, cancel=None,
     if config.method == "rl":           # the trained policy's own layout beside the best scored
         from studio.optimize.rl import score_policy_layouts
         extra.update(score_policy_layouts(
-            extra, objective.peek, None if cancelled else _mean_effort(config, task, store)))
+            extra, objective.peek, None if cancelled else _mean_effort(config, design, store)))
     return OptimizeResult(
         method=config.method, best_layout=objective.best_layout, best_effort=objective.best_effort,
         evaluations=objective.evaluations, wall_s=time.perf_counter() - t0,
         history=tuple(objective.history), cancelled=bool(cancelled), extra=extra)
 
 
-def _mean_effort(config: OptimizeConfig, task: str, store):
+def _mean_effort(config: OptimizeConfig, design: Design, store):
     """layout -> mean F over the run's trial seeds, as the objective scores it (not counted
-    as an evaluation of the run)."""
-    from studio.design.geometry import Layout
+    as an evaluation of the run; the design's constraints are checked)."""
 
     def mean_effort(layout: tuple[int, ...]) -> float:
         if store is not None:
             from studio.evaluate.cached import evaluate_cached
-            return evaluate_cached(Layout(layout), task, user=config.user, trials=config.trials,
+            return evaluate_cached(tuple(layout), design, user=config.user, trials=config.trials,
                                    seed=config.seed, store=store).mean
         from studio.evaluate.evaluation import evaluate
-        return evaluate(Layout(layout), task, user=config.user, trials=config.trials,
+        return evaluate(tuple(layout), design, user=config.user, trials=config.trials,
                         seed=config.seed).mean
 
     return mean_effort
@@ -194,23 +229,13 @@ def _max_proposals(method: str, budget: int) -> int | None:
 
 def cli_optimize(args) -> tuple[dict, str]:
     """``python -m studio optimize``: run with a progress bar on stderr."""
-    from studio.design.design import (
-        DesignError,
-        builtin_design,
-        require_default_people,
-        resolve_design,
-    )
+    from studio.design.design import require_default_people, resolve_design
     from studio.progress import Progress
     from studio.users import get_user
 
     design = resolve_design(getattr(args, "design", None), None, args.buttons)
     require_default_people(design)
-    buttons = next((n for n, name in ((3, "method-three"), (5, "method-five"))
-                    if builtin_design(name).hash == design.hash), None)
-    if buttons is None:
-        raise DesignError(f"optimize does not search design {design.name!r} yet; expected "
-                          "method-three or method-five (the optimizers move to design files next)")
-    config = OptimizeConfig(method=args.method, buttons=buttons, user=args.user,
+    config = OptimizeConfig(method=args.method, design=design, user=args.user,
                             budget=args.budget, trials=args.trials, seed=args.seed,
                             fresh_seeds=bool(getattr(args, "fresh_seeds", False)))
     check_config(config)
@@ -223,8 +248,7 @@ def cli_optimize(args) -> tuple[dict, str]:
         result = run_optimization(config, progress=progress, store=store)
     if store is not None:
         store.close()
-    payload = {**result.to_json(), "design": design.ident()}
-    return payload, describe(result)
+    return result.to_json(), describe(result)
 
 
 def _open_store():
@@ -239,8 +263,11 @@ def _open_store():
 def describe(result: OptimizeResult) -> str:
     """A few readable lines about a result."""
     x = result.extra
-    head = (f"{result.method}: {x.get('buttons', '?')} buttons, {x.get('user', '?')} user, "
-            f"{x.get('trials', 1)} trial(s) per layout, seed {x.get('seed', 0)}")
+    design = x.get("design") or {}
+    head = (f"{result.method}: design {design.get('name', '?')!r} ({x.get('buttons', '?')} "
+            f"buttons, {x.get('feasible_layouts', 0):,} feasible layouts), "
+            f"{x.get('user', '?')} user, {x.get('trials', 1)} trial(s) per layout, "
+            f"seed {x.get('seed', 0)}")
     if result.best_layout is None:
         return head + "\nno layout was evaluated" + (" (cancelled)" if result.cancelled else "")
     best = "best layout scored" if result.method == "rl" else "best layout"

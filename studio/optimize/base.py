@@ -21,7 +21,9 @@ from abc import ABC, abstractmethod
 from dataclasses import dataclass
 from typing import ClassVar
 
-from studio.design.geometry import CANVAS
+from studio.design.design import Design
+from studio.design.geometry import Canvas
+from studio.design.space import LayoutSpace
 from studio.optimize.objective import BudgetExhausted, Cancelled, LayoutScore, Objective
 
 
@@ -29,18 +31,41 @@ from studio.optimize.objective import BudgetExhausted, Cancelled, LayoutScore, O
 class SearchSpace:
     """What a method may know about the problem (never the objective's values).
 
-    n_buttons, n_cells: layout shape. task, user, trials, seed: what an evaluation
-    means (a heuristic may run its own cost map with them). frequencies: how often
-    each button is pressed in the task's sequences (layout-independent).
+    design: the Design; layouts: its feasible layouts (``LayoutSpace``: every method
+    proposes only these, or, BO, a layout with a repeated cell). task, user, trials,
+    seed: what an evaluation means (a heuristic may run its own cost map with them).
+    frequencies: the share of a trial's presses that go to each button (pi_i).
     """
 
-    n_buttons: int
+    design: Design
+    layouts: LayoutSpace
     task: str
     user: str
     trials: int
     seed: int
     frequencies: tuple[float, ...]
-    n_cells: int = CANVAS.n_cells
+
+    @property
+    def n_buttons(self) -> int:
+        return self.design.n_buttons
+
+    @property
+    def n_cells(self) -> int:
+        return self.design.n_cells
+
+    @property
+    def canvas(self) -> Canvas:
+        return self.design.canvas
+
+    def options(self, button: int) -> tuple[int, ...]:
+        """The cells a method may choose for ``button`` (``LayoutSpace.usable``)."""
+        return self.layouts.usable(button)
+
+    @property
+    def frequency_weighted(self) -> bool:
+        """Buttons are pressed at different rates (the five-button reward's case)."""
+        f = self.frequencies
+        return max(f) - min(f) > 1e-12
 
 
 class Optimizer(ABC):
@@ -57,7 +82,7 @@ class Optimizer(ABC):
         self.reported = 0
 
     @classmethod
-    def default_budget_for(cls, n_buttons: int) -> int:
+    def default_budget_for(cls, space: SearchSpace) -> int:
         """The evaluation budget used when none is given (fits 10 minutes on 2 cores)."""
         return cls.default_budget
 

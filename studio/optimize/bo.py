@@ -1,9 +1,13 @@
 """Bayesian optimization with Ax (method section 3.5): 15 Sobol layouts, then BO.
 
-A layout is encoded as one integer parameter per button (``button_1`` ...
-``button_n``, range 0-17, the row-major cell number); the objective is ``effort``
-(mean F, minimized). A suggestion that puts two buttons in one cell is told the
-duplicate penalty (100, as a failed press) without a simulation, as the method
+BO searches only the design's feasible layouts. A layout is encoded as one integer
+parameter per button (``button_1`` ... ``button_n``, named by layout position) that
+indexes the cells the button may use (``LayoutSpace.usable``, ascending): on the
+method's designs every cell, so the parameter is the row-major cell number 0-17; a
+forbidden cell, a cell outside a button's ``allowed`` list or another button's pinned
+cell is never a value, and a pinned button is no parameter at all. The objective is
+``effort`` (mean F, minimized). A suggestion that puts two buttons in one cell is told
+the duplicate penalty (100, as a failed press) without a simulation, as the method
 penalizes ill-formed layouts. Ax may suggest a layout it has already seen; the
 objective's cache answers it for free. Every Ax trial counts as an iteration;
 ``evaluations`` counts distinct simulated layouts.
@@ -79,14 +83,21 @@ class AxBO(Optimizer):
         from ax.api.client import Client
         from ax.api.configs import ChoiceParameterConfig, RangeParameterConfig
 
-        self.names = [f"button_{i + 1}" for i in range(space.n_buttons)]
+        self.options = [space.options(b) for b in range(space.n_buttons)]
+        # One parameter per button with a choice; a button with one usable cell is fixed.
+        self.names = {b: f"button_{b + 1}" for b in range(space.n_buttons)
+                      if len(self.options[b]) > 1}
+        if not self.names:
+            from studio.optimize.errors import OptimizeError
+            raise OptimizeError(f"design {space.design.name!r} has one feasible layout; "
+                                "nothing for bo to search (use --method static)")
         if self.encoding == "int":
-            params = [RangeParameterConfig(name=n, bounds=(0, space.n_cells - 1),
-                                           parameter_type="int") for n in self.names]
+            params = [RangeParameterConfig(name=n, bounds=(0, len(self.options[b]) - 1),
+                                           parameter_type="int") for b, n in self.names.items()]
         else:
-            params = [ChoiceParameterConfig(name=n, values=list(range(space.n_cells)),
+            params = [ChoiceParameterConfig(name=n, values=list(self.options[b]),
                                             parameter_type="int", is_ordered=False)
-                      for n in self.names]
+                      for b, n in self.names.items()]
         self.client = Client(random_seed=seed)
         self.client.configure_experiment(parameters=params, name="fatigue_layout")
         self.client.configure_optimization(objective="-effort")
@@ -123,11 +134,23 @@ class AxBO(Optimizer):
         self.gen_seconds.append(time.perf_counter() - t0)
         out = []
         for index, params in trials.items():
-            lay = tuple(int(params[n]) for n in self.names)
+            lay = self.layout_of(params)
             self.pending.setdefault(lay, []).append(index)
             self.trials += 1
             out.append(lay)
         return out
+
+    def layout_of(self, params: dict) -> tuple[int, ...]:
+        """The layout of one Ax parameterization (a fixed button keeps its one cell)."""
+        cells = []
+        for b, opts in enumerate(self.options):
+            if b not in self.names:
+                cells.append(opts[0])
+            elif self.encoding == "int":
+                cells.append(opts[int(params[self.names[b]])])
+            else:
+                cells.append(int(params[self.names[b]]))
+        return tuple(cells)
 
     def report(self, layout, score: LayoutScore) -> None:
         super().report(layout, score)
@@ -146,7 +169,7 @@ class AxBO(Optimizer):
         params, outcome, _, _ = self.client.get_best_parameterization(use_model_predictions=False)
         value = outcome["effort"]
         value = value[0] if isinstance(value, tuple) else value
-        return tuple(int(params[n]) for n in self.names), float(value)
+        return self.layout_of(params), float(value)
 
     def extra(self) -> dict:
         sobol = self.gen_seconds[:SOBOL_TRIALS]

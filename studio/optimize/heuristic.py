@@ -1,16 +1,20 @@
 """A strong baseline for many buttons: frequency-to-cost assignment, then local search.
 
-1. Cost map: one press from rest in each of the 18 cells (``evaluation.costmap``,
-   the same user, trials and seed as the objective). These single presses are not
-   layout evaluations; they are reported as ``costmap_rollouts``.
-2. Assignment: the most frequently pressed button goes to the cheapest cell, the
-   next to the next cheapest, and so on (frequencies of the task's sequences).
+1. Cost map: one press from rest in each cell of the design's grid
+   (``evaluation.costmap(design=...)``: its most pressed button's size, the same user,
+   trials and seed as the objective). These single presses are not layout
+   evaluations; they are reported as ``costmap_rollouts``.
+2. Assignment: buttons with one usable cell (pinned) take it; then the most
+   frequently pressed button goes to the cheapest cell it may use, the next to the
+   next cheapest, and so on (frequencies of the task's sequences); a design whose
+   constraints this greedy order cannot satisfy starts from ``LayoutSpace.repair``.
 3. Local search on the real objective: from the current layout, try every swap of
-   two buttons' cells and every move of one button to a free cell, most promising
-   first by the cost map's estimate (sum over moved buttons of frequency x cell
-   cost change); take the first that lowers F. At a local optimum, perturb the best
-   layout by 2-4 random moves and descend again (iterated local search), until the
-   budget is spent.
+   two buttons' cells and every move of one button to a free cell, among the cells
+   each button may use (``LayoutSpace.usable``; a move that breaks a constraint is
+   never proposed), most promising first by the cost map's estimate (sum over moved
+   buttons of frequency x cell cost change); take the first that lowers F. At a local
+   optimum, perturb the best layout by 2-4 random moves within the allowed cells and
+   descend again (iterated local search), until the budget is spent.
 """
 
 from __future__ import annotations
@@ -32,20 +36,16 @@ class FrequencyHeuristic(Optimizer):
         super().configure(space, budget, seed)
         from studio.evaluate.evaluation import costmap
         self.rng = np.random.default_rng([seed, 0xC057])
-        cells = costmap(space.user, trials=space.trials, seed=space.seed)
+        cells = costmap(space.user, trials=space.trials, seed=space.seed, design=space.design)
         worst = max(c.effort_mean for c in cells if c.effort_mean is not None)
         # A cell no trial could press from rest costs more than any cell that was.
         self.cost = np.array([c.effort_mean if c.effort_mean is not None else 10 * worst
                               for c in cells])
         self.costmap_rollouts = len(cells) * space.trials
         freq = np.asarray(space.frequencies)
-        by_use = np.argsort(-freq, kind="stable")
-        by_cost = np.argsort(self.cost, kind="stable")
-        start = [0] * space.n_buttons
-        for b, c in zip(by_use, by_cost):
-            start[int(b)] = int(c)
         self.freq = freq
-        self.start = tuple(start)
+        self.options = [space.options(b) for b in range(space.n_buttons)]
+        self.start = self._assign()
         self.current: tuple[int, ...] | None = None
         self.current_effort = float("inf")
         self.tried: set = set()
@@ -55,18 +55,37 @@ class FrequencyHeuristic(Optimizer):
         self.restarts = 0
         self.local_optima: list[list[int]] = []
 
+    def _assign(self) -> tuple[int, ...]:
+        """Pinned buttons first, then by use: each takes its cheapest free usable cell."""
+        n = self.space.n_buttons
+        by_use = np.argsort(-self.freq, kind="stable")
+        by_cost = [int(c) for c in np.argsort(self.cost, kind="stable")]
+        order = [b for b in by_use if len(self.options[b]) == 1] + \
+            [b for b in by_use if len(self.options[b]) > 1]
+        start: list[int | None] = [None] * n
+        for b in order:
+            allowed = set(self.options[b])
+            start[int(b)] = next((c for c in by_cost if c in allowed and c not in start), None)
+        if None in start or not self.space.layouts.is_feasible(start):
+            return self.space.layouts.repair(start)
+        return tuple(start)
+
     # -- neighbourhood ------------------------------------------------------------------
     def _neighbours(self, layout: tuple[int, ...]) -> list[tuple[int, ...]]:
         n, cells = len(layout), set(layout)
-        free = [c for c in range(self.space.n_cells) if c not in cells]
+        ok = [set(o) for o in self.options]
         out: list[tuple[float, tuple[int, ...]]] = []
         for i in range(n):
-            for j in range(i + 1, n):           # swap two buttons
+            for j in range(i + 1, n):           # swap two buttons (if each may use the other's)
+                if layout[j] not in ok[i] or layout[i] not in ok[j]:
+                    continue
                 lay = list(layout)
                 lay[i], lay[j] = lay[j], lay[i]
                 est = (self.freq[i] - self.freq[j]) * (self.cost[layout[j]] - self.cost[layout[i]])
                 out.append((est, tuple(lay)))
-            for c in free:                      # move one button to a free cell
+            for c in self.options[i]:           # move one button to a free cell it may use
+                if c in cells:
+                    continue
                 lay = list(layout)
                 lay[i] = c
                 out.append((self.freq[i] * (self.cost[c] - self.cost[layout[i]]), tuple(lay)))
@@ -75,10 +94,14 @@ class FrequencyHeuristic(Optimizer):
 
     def _perturb(self, layout: tuple[int, ...], moves: int) -> tuple[int, ...]:
         lay = list(layout)
+        movable = [b for b in range(len(lay)) if len(self.options[b]) > 1]
         for _ in range(moves):
-            i = int(self.rng.integers(len(lay)))
-            free = [c for c in range(self.space.n_cells) if c not in lay]
-            lay[i] = int(self.rng.choice(free))
+            if not movable:
+                break
+            i = movable[int(self.rng.integers(len(movable)))]
+            free = [c for c in self.options[i] if c not in lay]
+            if free:
+                lay[i] = int(self.rng.choice(free))
         return tuple(lay)
 
     # -- the optimizer interface --------------------------------------------------------

@@ -1,6 +1,12 @@
 """What every optimizer minimizes: a layout's mean effort F over seeded trials.
 
 ``Objective`` is the one place where layouts are simulated during an optimization.
+It scores layouts of one design (``studio.design.design.Design``): through the
+design's Task (``get_task(design)``), its scene (``scene_for(task)``) and its
+feasible-layout space (``studio.design.space.LayoutSpace``). It never simulates an
+infeasible layout: a layout with a repeated cell is told ``DUPLICATE_PENALTY``
+without a simulation (BO may propose one); any other broken constraint is a bug of
+the method that proposed it and raises ``InfeasibleLayout``.
 It caches every score (an in-memory dict, plus the evaluation store when one is
 given), so a layout proposed twice costs one simulation; it counts
 ``evaluations`` as distinct simulated layouts; it keeps ``history`` (the best
@@ -35,8 +41,10 @@ from typing import Callable, Iterable, Sequence
 
 import numpy as np
 
+from studio.design.design import TASK_BUILTINS, Design, builtin_design, load_design
 from studio.design.geometry import CANVAS, Layout, LayoutError
-from studio.design.task import FAIL_PENALTY, Task, get_task, usage_frequencies
+from studio.design.space import LayoutSpace
+from studio.design.task import FAIL_PENALTY, Task, get_task
 from studio.errors import StudioError
 from studio.evaluate import cached
 from studio.evaluate.evaluation import Evaluation, evaluate, summarize_trials
@@ -71,6 +79,10 @@ class BudgetExhausted(Exception):
     """Raised by ``Objective`` when a new layout would exceed the evaluation budget."""
 
 
+class InfeasibleLayout(LayoutError):
+    """A method proposed a layout its design's constraints forbid (never simulated)."""
+
+
 @dataclass(frozen=True)
 class LayoutScore:
     """The objective's verdict on one layout.
@@ -101,6 +113,18 @@ def is_valid(layout: Sequence[int], n_cells: int = CANVAS.n_cells) -> bool:
     return len(set(layout)) == len(layout) and all(0 <= int(c) < n_cells for c in layout)
 
 
+def design_of(task: str | Task | Design) -> Design | None:
+    """The design behind an objective's ``task``: a Design as is, 'three'/'five' the
+    method's designs, a design file or built-in name loaded; a bare Task has none."""
+    if isinstance(task, Design):
+        return task
+    if isinstance(task, Task):
+        return None
+    if task in TASK_BUILTINS:
+        return builtin_design(TASK_BUILTINS[task])
+    return load_design(task)
+
+
 def _check_user(user: str) -> None:
     if user not in USERS:
         raise UserError(f"unknown user {user!r}; expected one of {', '.join(USERS)}")
@@ -111,13 +135,15 @@ def _check_user(user: str) -> None:
 class Objective:
     """Mean effort of a layout on ``task`` for ``user`` over ``trials`` seeded trials.
 
+    task: a Design (its Task, scene and constraints), 'three'/'five' (the method's
+    designs), a design file, or a bare Task (then only distinct cells are asked).
     progress(done, total, best_effort, best_layout) is called after each evaluation
     (total is ``budget``, or None). cancel: anything with ``is_set()``. fresh_seeds:
     new trial seeds for every evaluation (see the module docstring); ``draws`` then
     holds every layout's TrialResults.
     """
 
-    task: Task
+    task: Task | Design | str
     user: str = "planner"
     trials: int = 1
     seed: int = 0
@@ -136,30 +162,29 @@ class Objective:
     best_effort: float = float("inf")
     sim_seconds: float = 0.0
     store_hits: int = 0
+    simulated: list = field(default_factory=list)   # layouts simulated here, in order
+    repeated_cells: int = 0                          # proposals told DUPLICATE_PENALTY
     _pending_store: list = field(default_factory=list, repr=False)
 
     def __post_init__(self) -> None:
-        if isinstance(self.task, str):
-            self.task = get_task(self.task)
+        self.design = design_of(self.task)
+        self.task = get_task(self.design if self.design is not None else self.task)
+        self.space = LayoutSpace(self.design) if self.design is not None else None
         if isinstance(self.trials, bool) or not isinstance(self.trials, int) or self.trials < 1:
             raise LayoutError(f"trials {self.trials!r} is not a positive integer; expected 1 or more")
         _check_user(self.user)
         if not isinstance(self.fresh_seeds, bool):
             raise LayoutError(f"fresh_seeds {self.fresh_seeds!r} is not True or False")
-        self._frequencies = self._task_frequencies()
-
-    # -- the frequency of each button in the trials' sequences (layout-independent) ------
-    def _task_frequencies(self) -> tuple[float, ...]:
-        n = self.task.n_buttons
-        probe = Layout(tuple(range(n)))
-        f = np.mean([usage_frequencies(self.task.sequence(probe, self.seed + k), n)
-                     for k in range(self.trials)], axis=0)
-        return tuple(float(x) for x in f)
+        self._frequencies = tuple(float(x) for x in self.task.frequencies())
 
     @property
     def frequencies(self) -> tuple[float, ...]:
-        """Mean usage frequency of each button over the trials' sequences."""
+        """Share of a trial's presses that go to each button (``Task.frequencies``, pi_i)."""
         return self._frequencies
+
+    def layout(self, cells: Sequence[int]) -> Layout:
+        """A Layout of ``cells`` on the task's canvas."""
+        return Layout(tuple(cells), self.task.canvas)
 
     @property
     def exhausted(self) -> bool:
@@ -175,20 +200,31 @@ class Objective:
                            self._frequencies, 0.0, valid=False)
 
     def check(self, layout: Sequence[int]) -> tuple[int, ...]:
+        """The layout as a tuple of cells; LayoutError for the wrong number of buttons or a
+        cell off the grid, InfeasibleLayout for a broken constraint (a repeated cell passes:
+        it is scored as ``invalid_score``)."""
         layout = tuple(int(c) for c in layout)
         if len(layout) != self.task.n_buttons:
             raise LayoutError(f"layout {','.join(map(str, layout))} has {len(layout)} buttons; "
-                              f"the {self.task.name}-button task expects {self.task.n_buttons}")
+                              f"the {self.task.name} task expects {self.task.n_buttons}")
         for c in layout:
-            CANVAS.check_cell(c)
+            self.task.canvas.check_cell(c)
+        if self.space is not None and len(set(layout)) == len(layout):
+            why = self.space.why_infeasible(layout)
+            if why is not None:
+                raise InfeasibleLayout(f"an optimizer proposed an infeasible layout: {why}")
         return layout
+
+    def is_valid(self, layout: tuple[int, ...]) -> bool:
+        """Distinct cells (``check`` has already refused every other broken constraint)."""
+        return len(set(layout)) == len(layout)
 
     def peek(self, layout: Sequence[int]) -> LayoutScore | None:
         """The score if it costs no simulation (cached or invalid), else None.
 
         Under fresh seeds: the mean over the layout's draws so far."""
         layout = self.check(layout)
-        if not is_valid(layout):
+        if not self.is_valid(layout):
             return self.invalid_score(layout)
         return self.cache.get(layout)
 
@@ -207,13 +243,14 @@ class Objective:
         seeds every valid layout asked for is a new evaluation, and its score is that draw.
         """
         layouts = [self.check(lay) for lay in layouts]
+        self.repeated_cells += sum(not self.is_valid(lay) for lay in layouts)
         if self.fresh_seeds:
-            return [self._score_fresh(lay) if is_valid(lay) else self.invalid_score(lay)
+            return [self._score_fresh(lay) if self.is_valid(lay) else self.invalid_score(lay)
                     for lay in layouts]
         new: list[tuple[int, ...]] = []
         seen: set = set()
         for lay in layouts:
-            if is_valid(lay) and lay not in self.cache and lay not in seen:
+            if self.is_valid(lay) and lay not in self.cache and lay not in seen:
                 seen.add(lay)
                 new.append(lay)
         if new:
@@ -246,7 +283,7 @@ class Objective:
     def _simulate(self, layouts: list[tuple[int, ...]]) -> None:
         t0 = time.perf_counter()
         try:
-            if not self.task.show_all and len(layouts) >= TREE_MIN_BATCH:
+            if len(layouts) >= TREE_MIN_BATCH:
                 self._simulate_tree(layouts)
             else:
                 for lay in layouts:
@@ -258,18 +295,25 @@ class Objective:
             self.sim_seconds += time.perf_counter() - t0
 
     def _evaluate_one(self, layout: tuple[int, ...]) -> LayoutScore:
+        self.simulated.append(layout)
         if self.store is not None:
-            ev = cached.evaluate_cached(Layout(layout), self.task, self.user, self.trials,
+            ev = cached.evaluate_cached(self.layout(layout), self.task, self.user, self.trials,
                                         self.seed, self.effort_model, self.store)
         else:
-            ev = evaluate(Layout(layout), self.task, user=self.user, trials=self.trials,
+            ev = evaluate(self.layout(layout), self.task, user=self.user, trials=self.trials,
                           seed=self.seed, effort_model=self.effort_model)
         return LayoutScore.of(ev, self._frequencies)
 
     def _simulate_tree(self, layouts: list[tuple[int, ...]]) -> None:
-        """All trial seeds of many three-button layouts through the prefix tree, in parallel."""
+        """All trial seeds of many layouts through the prefix tree, in parallel.
+
+        The tree shares the segments of plan steps that ask for the same cells; the
+        buttons are drawn without collision, so a layout's trial does not depend on the
+        cells of buttons it has not pressed yet, and every plan (sequences, counts,
+        rests, all buttons shown) is exact through it.
+        """
         seeds = [self.seed + k for k in range(self.trials)]
-        tree_map(layouts, self.task.name, self.user, seeds, self._tree_done,
+        tree_map(layouts, self.task, self.user, seeds, self._tree_done,
                  cancel=self.cancel, workers=self.workers)
         if self.cancelled():
             raise Cancelled()
@@ -287,14 +331,15 @@ class Objective:
             self.store_hits += results is not None
         if results is None:
             t0 = time.perf_counter()
+            self.simulated.append(layout)
             scene = scene_for(self.task)
             controller = get_user(self.user, scene)
             if self.store is not None:
-                results, _ = cached.trials_cached(Layout(layout), self.task, controller, scene,
-                                                  seeds, self.store)
+                results, _ = cached.trials_cached(self.layout(layout), self.task, controller,
+                                                  scene, seeds, self.store)
             else:
-                results = [trial_of(run_rollout(scene, controller, Layout(layout), self.task, s))
-                           for s in seeds]
+                results = [trial_of(run_rollout(scene, controller, self.layout(layout),
+                                                self.task, s)) for s in seeds]
             self.sim_seconds += time.perf_counter() - t0
         self.draws.setdefault(layout, []).extend(results)
         self._record(self._score_of(self.draws[layout]))
@@ -302,14 +347,15 @@ class Objective:
 
     def _tree_done(self, results: list[TrialResult]) -> None:
         """One layout's TrialResults (one per trial seed) arrived from the tree."""
+        self.simulated.append(tuple(results[0].layout))
         self._pending_store.extend(results)
         if len(self._pending_store) >= 64 * self.trials:
             self._flush_store()
         self._record(self._score_of(results))
 
     def _score_of(self, results: list[TrialResult]) -> LayoutScore:
-        ev = summarize_trials(Layout(results[0].layout), self.task, results, results[0].seed,
-                              self.effort_model, 0.0)
+        ev = summarize_trials(self.layout(results[0].layout), self.task, results,
+                              results[0].seed, self.effort_model, 0.0)
         return LayoutScore.of(ev, self._frequencies)
 
     # -- the evaluation store (studio.evaluate.store through studio.evaluate.cached) ------

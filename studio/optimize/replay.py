@@ -1,13 +1,14 @@
 """How reliable a method is: rerun it with several method seeds on one objective.
 
 For a trial seed the objective is a deterministic function of the layout, so once the
-exhaustive run has put every three-button layout's trials in the store, rerunning a
+exhaustive run has put every feasible layout's trials in the store, rerunning a
 method costs store lookups instead of simulations (the same code path, every
 evaluation a store hit). Only the method's own seed (``method_seed``) varies::
 
     python -m studio optimize --method exhaustive            # fills the store (~1 min)
     python -m studio.optimize.replay --method rl --seeds 12
     python -m studio.optimize.replay --method bo --seeds 6 --budget 265
+    python -m studio.optimize.replay --design FILE --method random --seeds 5
 
 Prints, per method seed, the evaluation at which the best layout first came within
 ``--gap`` of the optimum, and the gap after ``--at`` evaluations and at the end.
@@ -23,26 +24,35 @@ import numpy as np
 
 
 def replay(method: str, seeds: list[int], budget: int | None = None, trials: int = 1,
-           seed: int = 0, gap: float = 0.02, at: int = 265, store=None) -> dict:
-    from studio.evaluate.prefix_tree import all_three_button_layouts
+           seed: int = 0, gap: float = 0.02, at: int = 265, store=None, design=None) -> dict:
+    """design: a Design (None: the method's three-button design)."""
+    from studio.design.design import builtin_design
     from studio.optimize import OptimizeConfig, run_optimization
     from studio.optimize.objective import Objective
 
-    table = Objective("three", trials=trials, seed=seed, store=store)
-    table.score_many(all_three_button_layouts())
+    design = design if design is not None else builtin_design("method-three")
+    table = Objective(design, trials=trials, seed=seed, store=store)
+    refusal = table.space.exhaustive_refusal()
+    if refusal is not None:              # the optimum needs every layout scored
+        from studio.optimize.errors import OptimizeError
+        raise OptimizeError(refusal)
+    table.score_many(list(table.space.enumerate()))
     optimum = table.best_effort
     rows = []
     for s in seeds:
         t0 = time.perf_counter()
-        res = run_optimization(OptimizeConfig(method, budget=budget, trials=trials, seed=seed,
-                                              method_seed=s), store=store)
+        res = run_optimization(OptimizeConfig(method, design=design, budget=budget,
+                                              trials=trials, seed=seed, method_seed=s),
+                               store=store)
         h = res.history
         first = next((i + 1 for i, b in enumerate(h) if b <= optimum * (1 + gap)), None)
         rows.append({"method_seed": s, "first_within_gap": first, "evaluations": res.evaluations,
                      "gap_at": 100 * (h[min(at, len(h)) - 1] / optimum - 1),
                      "gap_end": 100 * (h[-1] / optimum - 1), "best_layout": list(res.best_layout),
                      "store_hits": res.extra["store_hits"], "wall_s": time.perf_counter() - t0})
-    return {"method": method, "optimum": optimum, "optimum_store_hits": table.store_hits,
+    return {"method": method, "design": design.ident(), "optimum": optimum,
+            "optimum_layout": list(table.best_layout), "layouts": table.evaluations,
+            "optimum_store_hits": table.store_hits,
             "gap": gap, "at": at, "runs": rows,
             "within_gap_at": sum(1 for r in rows if r["first_within_gap"] and
                                  r["first_within_gap"] <= at),
@@ -59,6 +69,8 @@ def main(argv: list[str] | None = None) -> int:
 
     p = _Parser(prog="python -m studio.optimize.replay", description=__doc__.splitlines()[0])
     p.add_argument("--method", required=True)
+    p.add_argument("--design", default=None, metavar="FILE",
+                   help="a design file or built-in name (default: method-three)")
     p.add_argument("--seeds", type=_positive_int, default=5, help="method seeds 0..N-1")
     p.add_argument("--budget", type=_positive_int, default=None)
     p.add_argument("--trials", type=_positive_int, default=1)
@@ -67,18 +79,21 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--json", action="store_true")
     args = p.parse_args(argv)
     try:
+        from studio.design.design import load_design
         from studio.optimize import _open_store
+        design = load_design(args.design)
         store = _open_store()
         out = replay(args.method, list(range(args.seeds)), args.budget, args.trials, args.seed,
-                     at=args.at, store=store)
+                     at=args.at, store=store, design=design)
     except StudioError as exc:
         sys.stderr.write(f"studio.optimize.replay: error: {exc}\n")
         return 2
     if args.json:
         sys.stdout.write(json.dumps(out) + "\n")
         return 0
-    lines = [f"{out['method']}: optimum F = {out['optimum']:.4f} "
-             f"({out['optimum_store_hits']} of 4896 layouts read from the store)"]
+    lines = [f"{out['method']} on {out['design']['name']!r}: optimum F = {out['optimum']:.4f} "
+             f"at {','.join(map(str, out['optimum_layout']))} ({out['optimum_store_hits']} of "
+             f"{out['layouts']:,} layouts read from the store)"]
     for r in out["runs"]:
         lines.append(f"  method seed {r['method_seed']:2d}: within {100 * out['gap']:.0f} % at "
                      f"evaluation {r['first_within_gap'] or '-'}, gap {r['gap_at']:.2f} % after "

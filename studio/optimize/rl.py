@@ -47,6 +47,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from studio.design.task import get_task
 from studio.optimize.base import Optimizer
 from studio.optimize.objective import LayoutScore
 
@@ -140,11 +141,12 @@ class UIAgent(Optimizer):
     default_budget = 2500
 
     @classmethod
-    def default_budget_for(cls, n_buttons: int) -> int:
-        """Three buttons: 2,500 evaluations (replayed on the exhaustive table, 12 of 12
-        seeds reached the optimum within them); five buttons: 800 (a five-button
-        evaluation simulates three times as many presses)."""
-        return cls.default_budget if n_buttons == 3 else 800
+    def default_budget_for(cls, space) -> int:
+        """Three presses per trial (method-three): 2,500 evaluations (replayed on the
+        exhaustive table, 12 of 12 seeds reached the optimum within them); more presses
+        (method-five's nine): 800, as an evaluation simulates three times as many."""
+        presses = get_task(space.design).presses_per_trial
+        return cls.default_budget if presses <= 3 else 800
 
     def __init__(self, config: UIAgentConfig = UIAgentConfig()):
         super().__init__()
@@ -166,8 +168,8 @@ class UIAgent(Optimizer):
         self._to_agent: queue.Queue = queue.Queue()
         self._closing = False
         penalty = self.cfg.duplicate_penalty_three
-        self.envs = [UILayoutEnv(self._handoff, n_buttons=space.n_buttons,
-                                 duplicate_penalty=penalty) for _ in range(self.cfg.n_envs)]
+        self.envs = [UILayoutEnv(self._handoff, design=space.design, duplicate_penalty=penalty)
+                     for _ in range(self.cfg.n_envs)]
         env_iter = iter(self.envs)
         self.vec = DummyVecEnv([lambda: next(env_iter) for _ in self.envs])
         self.vec.seed(seed)
@@ -253,11 +255,9 @@ class UIAgent(Optimizer):
     def policy_layout(self) -> tuple[int, ...]:
         """The current policy's greedy layout: the most likely cell of each button (its
         argmax action) from the first observation of an episode (the static layout)."""
-        from studio.optimize.ui_env import UILayoutEnv
-        env = UILayoutEnv(lambda lay: None, n_buttons=self.space.n_buttons)
-        obs, _ = env.reset(seed=0)
-        action, _ = self.model.predict(obs, deterministic=True)
-        return tuple(int(c) for c in action)
+        env = self.envs[0]
+        action, _ = self.model.predict(env.initial_observation(), deterministic=True)
+        return env.layout_of(action)
 
     def extra(self) -> dict:
         """Timesteps, restarts, each PPO run's greedy layout when it ended, and the final

@@ -1,26 +1,28 @@
-"""The three methods without a model: static, random and exhaustive."""
+"""The three methods without a model: static, random and exhaustive, on a design's
+feasible layouts (``studio.design.space.LayoutSpace``)."""
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
-from studio.errors import StudioError
-from studio.evaluate.prefix_tree import all_three_button_layouts
+from studio.design.space import EXHAUSTIVE_LIMIT, METHOD_LAYOUTS
 from studio.optimize.base import Optimizer
 
-#: Static baselines. Three buttons: the method's centred row (cells 8, 9, 10). Five
-#: buttons: the same row plus the two cells under its first two (14, 15), i.e. the
-#: canvas's centre filled in reading order (row-major), buttons numbered as read.
-STATIC_LAYOUTS = {3: (8, 9, 10), 5: (8, 9, 10, 14, 15)}
+#: Static baselines of the method's designs (``LayoutSpace.default_layout``): three
+#: buttons the centred row (cells 8, 9, 10); five buttons the same row plus the two
+#: cells under its first two (14, 15), i.e. the canvas's centre filled in reading order.
+STATIC_LAYOUTS = {3: METHOD_LAYOUTS["method-three"], 5: METHOD_LAYOUTS["method-five"]}
 
 #: Default budget of the search methods (the method's BO: 15 Sobol + 250 iterations).
 DEFAULT_SEARCH_BUDGET = 265
 
+#: Random search shuffles the whole feasible space up to this many layouts; above it,
+#: it draws ``LayoutSpace.sample`` and skips repeats.
+SHUFFLE_LIMIT = EXHAUSTIVE_LIMIT
+
 
 class StaticLayout(Optimizer):
-    """The hand-designed baseline: one evaluation of the static layout."""
+    """The hand-designed baseline: one evaluation of the design's default layout."""
 
     name = "static"
     default_budget = 1
@@ -28,11 +30,16 @@ class StaticLayout(Optimizer):
     def suggest(self, max_n: int = 1) -> list[tuple[int, ...]]:
         if self.reported:
             return []
-        return [STATIC_LAYOUTS[self.space.n_buttons]]
+        return [self.space.layouts.default_layout()]
 
 
 class RandomSearch(Optimizer):
-    """Uniform over valid layouts, without replacement (every evaluation is a new layout)."""
+    """Uniform over the feasible layouts, without replacement (every evaluation is new).
+
+    Up to ``SHUFFLE_LIMIT`` feasible layouts: a seeded permutation of all of them (in
+    ``LayoutSpace.enumerate`` order). Above: uniform draws (``LayoutSpace.sample``),
+    a layout drawn before is drawn again.
+    """
 
     name = "random"
     default_budget = DEFAULT_SEARCH_BUDGET
@@ -41,12 +48,10 @@ class RandomSearch(Optimizer):
         super().configure(space, budget, seed)
         self.rng = np.random.default_rng([seed, 0x5EED])
         self.seen: set = set()
-        n, k = space.n_cells, space.n_buttons
-        self.total = math.perm(n, k)
-        if k == 3:     # small enough to shuffle the whole space
-            order = self.rng.permutation(self.total)
-            layouts = all_three_button_layouts(n)
-            self._queue = [layouts[i] for i in order]
+        self.total = space.layouts.count()
+        if self.total <= SHUFFLE_LIMIT:
+            layouts = list(space.layouts.enumerate())
+            self._queue = [layouts[i] for i in self.rng.permutation(self.total)]
         else:
             self._queue = None
 
@@ -57,8 +62,7 @@ class RandomSearch(Optimizer):
             lay = self._queue[len(self.seen)]
         else:
             while True:
-                lay = tuple(int(c) for c in self.rng.choice(self.space.n_cells,
-                                                             self.space.n_buttons, replace=False))
+                lay = self.space.layouts.sample(self.rng)
                 if lay not in self.seen:
                     break
         self.seen.add(lay)
@@ -69,22 +73,28 @@ class RandomSearch(Optimizer):
 
 
 class Exhaustive(Optimizer):
-    """Every ordered three-button layout (18 * 17 * 16 = 4,896) in one batch.
+    """Every feasible layout (``LayoutSpace.enumerate``, lexicographic) in one batch.
 
     The objective simulates a batch this large through the shared-prefix tree
-    (``studio.evaluate.prefix_tree.evaluate_tree``) split over the cores. A budget below 4,896 scores
-    the first ``budget`` layouts in lexicographic order (for smoke tests).
+    (``studio.optimize.objective.tree_map``) split over the cores. A design with more
+    than ``EXHAUSTIVE_LIMIT`` feasible layouts is refused before any work
+    (``LayoutSpace.exhaustive_refusal``). A budget below the count scores the first
+    ``budget`` layouts in that order (for smoke tests).
     """
 
     name = "exhaustive"
     default_budget = 18 * 17 * 16
 
+    @classmethod
+    def default_budget_for(cls, space) -> int:
+        """Every feasible layout."""
+        return space.layouts.count()
+
     def configure(self, space, budget, seed) -> None:
-        if space.n_buttons != 3:
-            raise StudioError(
-                f"exhaustive search is for three buttons only: {space.n_buttons} buttons on "
-                f"{space.n_cells} cells have {math.perm(space.n_cells, space.n_buttons):,} "
-                "ordered layouts; use --method heuristic, bo, rl or random")
+        from studio.optimize.errors import OptimizeError
+        refusal = space.layouts.exhaustive_refusal()
+        if refusal is not None:
+            raise OptimizeError(refusal)
         super().configure(space, budget, seed)
         self._done = False
 
@@ -92,4 +102,9 @@ class Exhaustive(Optimizer):
         if self._done:
             return []
         self._done = True
-        return all_three_button_layouts(self.space.n_cells)[:min(self.budget, max_n)]
+        out = []
+        for lay in self.space.layouts.enumerate():
+            if len(out) >= min(self.budget, max_n):
+                break
+            out.append(lay)
+        return out
