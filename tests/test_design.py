@@ -175,6 +175,8 @@ def test_the_method_spaces_have_the_known_sizes():
     assert LayoutSpace(builtin_design("method-three")).count() == 18 * 17 * 16
     assert LayoutSpace(builtin_design("method-five")).count() == 18 * 17 * 16 * 15 * 14
     assert LayoutSpace(load_design(PANEL)).count() == 27 * 26 * 25
+    edges = load_design(PANEL.with_name("settings-panel-edges.toml"))   # cancel, back: 8 cells
+    assert LayoutSpace(edges).count() == 8 * 7 * 25
 
 
 def test_sampling_is_uniform_over_feasible_layouts():
