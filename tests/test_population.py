@@ -396,3 +396,36 @@ def test_the_people_report_opens_in_chromium_without_errors(people_report, tmp_p
         finally:
             browser.close()
     assert errors == []
+
+
+# -- optimizers on a population ----------------------------------------------------------------
+
+BODIES = METHOD_THREE.replace('name = "method-three"', 'name = "two bodies"') + """
+[[people]]
+name = "small left"
+arm = "left"
+sex = "female"
+percentile = 5
+[[people]]
+name = "tall right"
+sex = "male"
+percentile = 95
+"""
+
+
+@pytest.mark.parametrize("objective", ["mean", "worst"])
+def test_optimizers_minimize_the_population_figure(objective, store):
+    """Every layout an optimizer scores on a design with two bodies is scored by the
+    population objective; the best it reports is that figure for every person's trials."""
+    from studio.optimize import OptimizeConfig, run_optimization
+
+    bodies = parse_design(BODIES, source="bodies.toml")
+    result = run_optimization(OptimizeConfig("random", design=bodies, budget=3, seed=2,
+                                             objective=objective), store=store)
+    assert result.evaluations == 3
+    pop = evaluate_population(result.best_layout, bodies, trials=1, seed=2, store=store)
+    small, tall = (p.evaluation.mean for p in pop.people)
+    assert small != tall                        # two bodies, two different efforts
+    assert result.best_effort == pytest.approx(pop.figure(objective))
+    with pytest.raises(Exception, match="fresh seeds over a population"):
+        run_optimization(OptimizeConfig("random", design=bodies, budget=2, fresh_seeds=True))
