@@ -38,7 +38,7 @@ import hashlib
 import json
 import math
 import tomllib
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -233,6 +233,12 @@ class Design:
         body.pop("name")
         text = json.dumps(body, sort_keys=True, separators=(",", ":"))
         return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+    @property
+    def task_hash(self) -> str:
+        """``hash`` without the people: equal for designs whose trials press the same task
+        (people change who presses, not what is pressed)."""
+        return replace(self, people=(DEFAULT_PERSON,)).hash
 
     def ident(self) -> dict[str, str]:
         """What JSON outputs carry as ``design``: its name and hash."""
@@ -593,12 +599,3 @@ def resolve_design(design: str | Path | None = None, task: str | None = None,
         raise DesignError(f"unknown task {task!r}; expected one of {', '.join(TASK_BUILTINS)} "
                           "(or --design FILE)")
     return builtin_design(TASK_BUILTINS[task])
-
-
-def require_default_people(design: Design) -> None:
-    """Refuse, with one line, a design whose people are not the default body (not built yet)."""
-    for i, p in enumerate(design.people):
-        if not p.is_default_body or len(design.people) > 1:
-            raise DesignError(f"design {design.source or design.name!r}: people[{i}] "
-                              f"({p.name!r}) is not supported yet; expected no [[people]] or one "
-                              "right-handed person without sex, percentile or strength")

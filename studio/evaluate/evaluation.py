@@ -23,7 +23,7 @@ import numpy as np
 from studio.design.design import Design, Person
 from studio.design.geometry import CANVAS, Canvas, Layout, LayoutError
 from studio.design.space import LayoutSpace
-from studio.design.task import SINGLE, Task, get_task, single_task
+from studio.design.task import SINGLE, Task, costmap_task, get_task, single_task  # noqa: F401
 from studio.evaluate.batches import run_trials, stream_trials
 from studio.evaluate.tasks import TrialSpec
 from studio.evaluate.trial import (  # noqa: F401  (EFFORT_MODELS re-exported)
@@ -32,7 +32,7 @@ from studio.evaluate.trial import (  # noqa: F401  (EFFORT_MODELS re-exported)
     check_effort_model,
     trial_of,
 )
-from studio.sim.scene import Scene
+from studio.sim.scene import Scene, scene_for
 from studio.sim.simulate import Rollout, run_rollout
 from studio.users import USERS, UserError, get_user  # noqa: F401  (re-exported)
 
@@ -154,6 +154,11 @@ def summarize(layout: Layout, task: Task, rollouts: list[Rollout], seed: int,
                             wall_s)
 
 
+def person_scene(task: Task, person: Person | None = None) -> Scene:
+    """The scene of ``task`` for ``person`` (None or the default body: the model as built)."""
+    return scene_for(task, person)
+
+
 def check_trials(trials: int) -> int:
     if isinstance(trials, bool) or not isinstance(trials, (int, np.integer)) or trials < 1:
         raise LayoutError(f"trials {trials!r} is not a positive integer; expected 1 or more")
@@ -164,7 +169,7 @@ def check_request(layout: Layout | str | tuple, task: str | Task | Design, trial
                   effort_model: str) -> tuple[Layout, Task, int]:
     """Validate an evaluation request; raises LayoutError naming the bad value.
 
-    ``task``: 'three', 'five', a Task, or a Design (its constraints are checked too).
+    ``task``: 'three', 'five', a Task, or a Design (its constraints and people are checked too).
     """
     if isinstance(task, Design):
         space = LayoutSpace(task)
@@ -190,6 +195,7 @@ def evaluate(layout: Layout | str | tuple, task: str | Task | Design = "three",
     """Run ``trials`` seeded trials of ``user`` on ``layout`` and summarize their effort.
 
     ``task`` is 'three' or 'five' (the method's designs), a Task, or a Design.
+    Every person of a design at once: ``studio.evaluate.population``.
     executor: where the trials run (``studio.evaluate.executors``; None: this process);
     person: whose body (None: the model as built). ``scene``: a scene of your own
     (this process only).
@@ -217,23 +223,6 @@ class CellCost:
     time_s: float | None         # mean seconds to the press over the trials that pressed
 
 
-def costmap_task(design: Design | None = None, button: str | int | None = None) -> Task:
-    """The cost map's task: one button pressed from rest on the design's canvas within 4 s.
-
-    ``button`` (a name or index) sets its size; default: the design's most pressed button.
-    """
-    if design is None:
-        return SINGLE
-    if button is None:
-        counts = design.task.press_counts(design.n_buttons)
-        index = max(range(design.n_buttons), key=lambda b: (counts[b], -b))
-    elif isinstance(button, str):
-        index = design.button_index(button)
-    else:
-        index = int(button)
-    return single_task(design.canvas, design.buttons[index].size)
-
-
 def cell_cost(cell: int, results: list[TrialResult], effort_model: str = "3cc-r") -> CellCost:
     """A cost-map cell from its trials (one press from rest each)."""
     ok = [r for r in results if r.success]
@@ -253,7 +242,9 @@ def costmap(user: str = "planner", trials: int = 3, seed: int = 0, effort_model:
 
     progress(done, total) counts cells. executor: where the cells' trials run (None: this
     process); person: whose body (None: the model as built); ``scene``: a scene of your
-    own (this process only). A cancel returns the cells done so far.
+    own (this process only), already the person's. A cell that person cannot reach has
+    ``effort_mean`` None. Every person at once: ``population.costmap_population``. A cancel
+    returns the cells done so far.
     """
     if scene is None:
         return costmap_people([person], user, trials, seed, effort_model, progress, design,

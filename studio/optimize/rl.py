@@ -47,6 +47,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from studio.design.task import get_task
 from studio.optimize.base import Optimizer
 from studio.optimize.objective import LayoutScore
 
@@ -135,7 +136,8 @@ def build_ppo(env, seed: int, cfg: UIAgentConfig):
 
 def _batched(base):
     """``base`` (SB3's DummyVecEnv) that hands all its environments' actions of a step to
-    ``prefetch`` before stepping them one by one, so their layouts are scored together."""
+    ``prefetch`` (as layouts: each environment's ``layout_of`` its action) before stepping
+    them one by one, so their layouts are scored together."""
 
     class BatchedVecEnv(base):
         def __init__(self, env_fns, prefetch):
@@ -143,8 +145,7 @@ def _batched(base):
             self._prefetch = prefetch
 
         def step_wait(self):
-            self._prefetch([tuple(int(c) for c in np.asarray(a).reshape(-1))
-                            for a in self.actions])
+            self._prefetch([env.layout_of(a) for env, a in zip(self.envs, self.actions)])
             return super().step_wait()
 
     return BatchedVecEnv
@@ -157,11 +158,12 @@ class UIAgent(Optimizer):
     default_budget = 2500
 
     @classmethod
-    def default_budget_for(cls, n_buttons: int) -> int:
-        """Three buttons: 2,500 evaluations (replayed on the exhaustive table, 12 of 12
-        seeds reached the optimum within them); five buttons: 800 (a five-button
-        evaluation simulates three times as many presses)."""
-        return cls.default_budget if n_buttons == 3 else 800
+    def default_budget_for(cls, space) -> int:
+        """Three presses per trial (method-three): 2,500 evaluations (replayed on the
+        exhaustive table, 12 of 12 seeds reached the optimum within them); more presses
+        (method-five's nine): 800, as an evaluation simulates three times as many."""
+        presses = get_task(space.design).presses_per_trial
+        return cls.default_budget if presses <= 3 else 800
 
     def __init__(self, config: UIAgentConfig = UIAgentConfig()):
         super().__init__()
@@ -183,8 +185,8 @@ class UIAgent(Optimizer):
         self._to_agent: queue.Queue = queue.Queue()
         self._closing = False
         penalty = self.cfg.duplicate_penalty_three
-        self.envs = [UILayoutEnv(self._handoff, n_buttons=space.n_buttons,
-                                 duplicate_penalty=penalty) for _ in range(self.cfg.n_envs)]
+        self.envs = [UILayoutEnv(self._handoff, design=space.design, duplicate_penalty=penalty)
+                     for _ in range(self.cfg.n_envs)]
         env_iter = iter(self.envs)
         self._scored: dict[tuple[int, ...], list[LayoutScore]] = {}
         self.vec = _batched(DummyVecEnv)([lambda: next(env_iter) for _ in self.envs],
@@ -201,9 +203,7 @@ class UIAgent(Optimizer):
         """Called by the VecEnv (learner thread) before its environments step: ask the
         driver to score every valid layout of this step at once (one batch on the
         executor); each environment's ``_handoff`` then takes its score."""
-        from studio.optimize.objective import is_valid
-
-        valid = [lay for lay in layouts if is_valid(lay, self.space.n_cells)]
+        valid = [lay for lay in layouts if len(set(lay)) == len(lay)]
         if not valid:
             return
         self._to_driver.put(("layouts", valid))
@@ -293,11 +293,9 @@ class UIAgent(Optimizer):
     def policy_layout(self) -> tuple[int, ...]:
         """The current policy's greedy layout: the most likely cell of each button (its
         argmax action) from the first observation of an episode (the static layout)."""
-        from studio.optimize.ui_env import UILayoutEnv
-        env = UILayoutEnv(lambda lay: None, n_buttons=self.space.n_buttons)
-        obs, _ = env.reset(seed=0)
-        action, _ = self.model.predict(obs, deterministic=True)
-        return tuple(int(c) for c in action)
+        env = self.envs[0]
+        action, _ = self.model.predict(env.initial_observation(), deterministic=True)
+        return env.layout_of(action)
 
     def extra(self) -> dict:
         """Timesteps, restarts, each PPO run's greedy layout when it ended, and the final

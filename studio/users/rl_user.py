@@ -20,7 +20,7 @@ import mujoco
 import numpy as np
 
 from studio.design.task import CONTROL_DT
-from studio.sim.scene import Scene
+from studio.sim.scene import Scene, get_scene
 from studio.sim.simulate import Target
 from studio.users.errors import UserError
 from studio.users.motion_task import (
@@ -97,6 +97,8 @@ def load_policy_file(path: Path) -> NumpyPolicy:
 
 
 REST_LOWER_S = 1.0   # seconds a rest gives the relaxed arm to sink before its hold
+MOTOR_NOISE = 0.05   # SD of the motor noise on excitations: the planner's (PlannerConfig.noise)
+COMPETENT_SUCCESS = 0.95   # cost-map success on a body for the card to say the policy serves it
 
 
 @dataclass(frozen=True)
@@ -110,22 +112,28 @@ class RLUser:
     """A Controller (see ``studio.sim.simulate``) whose excitations come from a PPO policy.
 
     ``cache_id`` is the hash of the policy file: evaluations cached for one policy
-    are never served for another. ``deterministic=True`` uses the Gaussian's mean.
+    are never served for another. By default the user acts with the policy's mean action
+    plus the planner's seeded, signal-dependent motor noise (``noise``: SD of the
+    multiplicative noise on each excitation), so the exploration noise of training is not
+    counted as the user's effort; ``deterministic=False`` samples the policy's Gaussian
+    instead (as in training).
     """
 
     name = "rl"
 
     def __init__(self, scene: Scene, policy: NumpyPolicy, card: dict, cache_id: str,
-                 deterministic: bool = False):
+                 deterministic: bool = True, noise: float = MOTOR_NOISE):
         self.task = MotionTask(scene)
         self.policy = policy
         self.card = card
         self.cache_id = cache_id
         self.deterministic = deterministic
+        self.noise = float(noise)
 
     def identity(self) -> dict:
         """The policy file's hash and the action rule (for the trial fingerprint)."""
-        return {"policy": self.cache_id, "deterministic": bool(self.deterministic)}
+        return {"policy": self.cache_id, "deterministic": bool(self.deterministic),
+                "noise": self.noise}
 
     def initial(self, scene: Scene, data: mujoco.MjData):
         a = rest_activation(scene)
@@ -147,7 +155,10 @@ class RLUser:
             return np.zeros(len(scene.muscle_ids)), nxt
         obs = self.task.observe(data, state.target)
         a = self.policy.mean(obs) if self.deterministic else self.policy.sample(obs, rng)
-        return action_to_excitation(a), nxt
+        u = action_to_excitation(a)
+        if self.noise > 0:
+            u = np.clip(u * (1.0 + self.noise * rng.standard_normal(len(u))), 0.0, 1.0)
+        return u, nxt
 
     def rested(self, state: RLState) -> bool:
         return state.rest_until is not None and state.t >= state.rest_until - 1e-9
@@ -157,8 +168,26 @@ class RLUser:
         return True
 
 
+def policy_body_hash(scene: Scene) -> str:
+    """The body a policy must know to serve this scene: a left arm is its right twin's exact
+    mirror (same size and strength), so a right-arm policy serves it, observations mirrored."""
+    body = scene.body
+    if body.arm == "left":
+        return get_scene(replace(scene.config, body=replace(body, arm="right"))).body_hash
+    return scene.body_hash
+
+
+def served_bodies(card: dict) -> set[str]:
+    """The bodies a card's policy serves: the one it was trained on, and those it was
+    validated on (card['validated_bodies'], success at least COMPETENT_SUCCESS)."""
+    served = {card.get("body_hash")}
+    served |= {b["body_hash"] for b in card.get("validated_bodies", [])
+               if b.get("success", 0.0) >= COMPETENT_SUCCESS}
+    return served
+
+
 def load_rl_user(scene: Scene, models_dir: str | Path | None = None,
-                 deterministic: bool = False) -> RLUser:
+                 deterministic: bool = True, noise: float | None = None) -> RLUser:
     """The shipped RL user; a missing or stale policy raises UserError naming the fix."""
     d = Path(models_dir) if models_dir is not None else MODELS_DIR
     policy_path, card_path = d / POLICY_FILE, d / CARD_FILE
@@ -171,10 +200,15 @@ def load_rl_user(scene: Scene, models_dir: str | Path | None = None,
     except (OSError, ValueError) as exc:
         raise UserError(f"cannot read the policy card {card_path} ({exc}); retrain with "
                         f"`{TRAIN_COMMAND}`") from None
-    if card.get("body_hash") != scene.body_hash:
+    served = served_bodies(card)
+    needed = policy_body_hash(scene)
+    if needed not in served:
+        b = scene.body
         raise UserError(f"the motion policy in {policy_path} was trained for body "
-                        f"{card.get('body_hash')!r} but this scene's body is {scene.body_hash!r}; "
-                        f"retrain with `{TRAIN_COMMAND}`")
+                        f"{card.get('body_hash')!r} and validated on {len(served) - 1} other(s), "
+                        f"not on this {b.arm} arm of scale {b.scale:.3f} and strength "
+                        f"{b.strength:g} (body {needed!r}); retrain with `{TRAIN_COMMAND} "
+                        "--design FILE` for its people")
     layout = card.get("observation_layout", {})
     if layout.get("size") != OBS_SIZE or layout.get("terms") != obs_layout_json()["terms"]:
         raise UserError(f"the motion policy in {policy_path} expects another observation layout; "
@@ -184,4 +218,5 @@ def load_rl_user(scene: Scene, models_dir: str | Path | None = None,
     except Exception as exc:  # a corrupt or foreign zip: one line, not a traceback
         raise UserError(f"cannot load the motion policy {policy_path} ({type(exc).__name__}: "
                         f"{exc}); retrain with `{TRAIN_COMMAND}`") from None
-    return RLUser(scene, policy, card, file_hash(policy_path), deterministic)
+    return RLUser(scene, policy, card, file_hash(policy_path), deterministic,
+                  MOTOR_NOISE if noise is None else noise)
