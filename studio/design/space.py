@@ -212,9 +212,10 @@ class LayoutSpace:
     def default_layout(self) -> tuple[int, ...]:
         """A feasible starting layout (the static baseline): buttons in a row from the grid's
         centre, then repaired; the method's designs keep their static layouts
-        (``METHOD_LAYOUTS``)."""
+        (``METHOD_LAYOUTS``), with any people (people do not change the task,
+        ``Design.task_hash``)."""
         for name, cells in METHOD_LAYOUTS.items():
-            if self.design.hash == builtin_design(name).hash:
+            if self.design.task_hash == builtin_design(name).hash:
                 return cells
         canvas = self.design.canvas
         mid_row = (canvas.rows - 1) // 2
