@@ -128,6 +128,32 @@ def test_a_cancel_in_this_process_stops_between_trials():
     assert got.cancelled and got.results == [None] and seen == [0, 1, 2]
 
 
+def test_a_population_is_scored_in_one_batch_with_the_numbers_of_score_population(tmp_path):
+    from studio.design.design import parse_design
+    from studio.evaluate.population import score_population
+    from studio.optimize.objective import Objective
+
+    text = (Path(__file__).resolve().parents[1] / "studio" / "design" / "builtin"
+            / "method-three.toml").read_text()
+    two = parse_design(text + '[[people]]\nname = "a"\n[[people]]\nname = "b"\n'
+                       'strength = 0.7\nshare = 2\n', source="two.toml")
+    layouts = [(8, 9, 10), (0, 1, 2), (3, 9, 17)]
+    want = [score_population(lay, two, trials=2, objective="worst").mean for lay in layouts]
+    with Store(tmp_path / "studio.sqlite") as store:
+        here = Objective(two, trials=2, objective="worst", store=store)
+        assert [s.effort for s in here.score_many(layouts)] == want
+        assert here.simulated == layouts and here.evaluations == 3
+        with LocalExecutor(2) as ex:
+            assert sorted(ex.map(noop, range(2))) == [(0, 0), (1, 1)]     # warm: on workers
+            there = Objective(two, trials=2, objective="worst", executor=ex)
+            assert [s.effort for s in there.score_many(layouts)] == want
+        assert there.history == here.history and there.best_layout == here.best_layout
+        # Everything was written by this process: a second objective reads it all back.
+        again = run_trials(None, [(lay, [0, 1], TrialSpec.of(get_task(two), "planner", p))
+                                  for lay in layouts for p in two.people], store=store)
+        assert all(h == 2 for h in again.store_hits)
+
+
 def test_random_search_proposes_the_same_layouts_whatever_the_batch():
     from studio.optimize import OptimizeConfig, OptimizeError, run_optimization
 

@@ -136,6 +136,36 @@ def test_random_bo_and_ui_agent_batches_on_ray_give_the_runs_of_this_process(ray
             (here.best_layout, here.best_effort, here.history), config.method
 
 
+def test_a_population_optimizes_checks_and_maps_the_same_on_ray(ray_ex, tmp_path):
+    """Three people (a left arm among them): the objective's population batches, check's
+    two layouts and the population's cost maps give this process's numbers on Ray."""
+    from studio.evaluate.budget import Budgets, check_layout
+    from studio.evaluate.population import costmap_population, score_population
+    from studio.evaluate.store import Store
+    from studio.optimize import OptimizeConfig, run_optimization
+
+    people = load_design(ROOT / "docs" / "designs" / "three-people.toml")
+    config = OptimizeConfig("random", design=people, budget=4, batch=2, seed=1,
+                            objective="worst")
+    here = run_optimization(config)
+    store = Store(tmp_path / "ray.sqlite")
+    there = run_optimization(config, executor=ray_ex, store=store)
+    assert (there.best_layout, there.best_effort, there.history) == \
+        (here.best_layout, here.best_effort, here.history)
+    assert here.best_effort == score_population(here.best_layout, people, seed=1,
+                                                objective="worst").mean
+    budgets = Budgets(max_effort=9.0)
+    a = check_layout("8,9,10", budgets, baseline="0,1,2", trials=2, design=people)
+    b = check_layout("8,9,10", budgets, baseline="0,1,2", trials=2, design=people,
+                     store=store, executor=ray_ex)
+    assert [p.evaluation.per_trial for p in a.layout.people] == \
+        [p.evaluation.per_trial for p in b.layout.people]
+    assert a.results == b.results
+    store.close()
+    assert costmap_population(people, trials=1, executor=ray_ex) == \
+        costmap_population(people, trials=1)
+
+
 def test_a_killed_ray_worker_is_retried_and_the_search_ends_the_same(
         cluster, ray_ex, local_search, caplog):
     from studio.optimize import OptimizeConfig, run_optimization
