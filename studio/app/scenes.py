@@ -52,9 +52,11 @@ class Scenes:
 
 
 def _forget(scene: Scene) -> None:
-    """Drop a scene from the process-wide caches of ``studio.sim.scene`` and
-    ``studio.users`` (whatever still holds it keeps it until done)."""
+    """Drop a scene from the process-wide caches of ``studio.sim.scene``,
+    ``studio.users`` and the executor layer's tasks run in this process
+    (``studio.evaluate.tasks``; whatever still holds it keeps it until done)."""
     import studio.users
+    from studio.evaluate import tasks
     from studio.sim import scene as scene_module
 
     scenes = getattr(scene_module, "_SCENES", None)       # configuration -> Scene
@@ -65,6 +67,9 @@ def _forget(scene: Scene) -> None:
     for key in list(controllers if isinstance(controllers, dict) else ()):
         if isinstance(key, tuple) and scene.hash in key:
             controllers.pop(key, None)
+    for key, (_task, held, _user) in list(tasks._CONTEXTS.items()):   # spec key -> context
+        if held is scene:
+            tasks._CONTEXTS.pop(key, None)
 
 
 def cached_scenes() -> int:
