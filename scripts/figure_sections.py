@@ -194,3 +194,186 @@ def render_rl_user(d: dict) -> dict[str, str]:
 
 register(Section("rl_user", "the RL user: presses per design, cost map against the planner's",
                  run_rl_user, render_rl_user))
+
+
+# -- people: bodies, the mirror, a population's worst-off person --------------------------------
+
+def run_bodies(r: Runner) -> dict:
+    code = ("import runpy, sys; sys.argv = ['bodies.py', '--json', '--trials', '1']; "
+            "runpy.run_path('scripts/bodies.py', run_name='__main__')")
+    return r.python(code)
+
+
+def render_bodies(d: dict) -> dict[str, str]:
+    rows = ["| person | arm | shoulder-grip length L | scale s = L / L_model | cell centres "
+            "out of reach (by how much) | cells the planner fails to press |",
+            "| --- | --- | --- | --- | --- | --- |"]
+    for p in d["people"]:
+        far = ", ".join(f"{c} ({m * 1000:.0f} mm)"
+                        for c, m in p["centre_out_of_reach"].items()) or "none"
+        fails = ", ".join(map(str, p["not_pressed"])) or "none"
+        length = f"{p['L_m'] * 1000:.1f} mm" if p["L_m"] else "the model's own"
+        rows.append(f"| {p['person']} | {p['arm']} | {length} | "
+                    f"{p['scale']:.4f} | {far} | {fails} |")
+    m = d["mirror"]
+    return {"table": "\n".join(rows),
+            "l_model": f"{d['L_model'] * 1000:.1f} mm",
+            "mirror": (f"largest relative difference of a cell's F {m['max_rel']:.1e} (mean "
+                       f"{m['mean_rel']:.1e}), Spearman's rho {m['spearman_rho']:.3f} over the "
+                       f"{m['cells']} cells")}
+
+
+register(Section("bodies", "L_model, each person's scale and reach, the left arm's mirror",
+                 run_bodies, render_bodies))
+
+
+THREE_PEOPLE = str(ROOT / "docs" / "designs" / "three-people.toml")
+
+
+def run_population(r: Runner) -> dict:
+    default = r.studio("optimize", "--method", "exhaustive", store="pop")
+    worst = r.studio("optimize", "--method", "bo", "--design", THREE_PEOPLE, "--objective",
+                     "worst", store="pop")
+    layouts = {"default": ",".join(map(str, default["best_layout"])),
+               "worst": ",".join(map(str, worst["best_layout"]))}
+    evals = {k: r.studio("evaluate", "--design", THREE_PEOPLE, "--layout", lay, "--trials", "10",
+                         "--objective", "worst", store="pop")
+             for k, lay in layouts.items()}
+    return {"default_optimum": default, "worst_run": worst, "layouts": layouts,
+            "evaluations": evals}
+
+
+def render_population(d: dict) -> dict[str, str]:
+    lay, ev = d["layouts"], d["evaluations"]
+    names = [p["name"] for p in ev["default"]["people"]]
+    rows = ["| layout | " + " | ".join(names) + " | worst-off |",
+            "| --- |" + " --- |" * (len(names) + 1)]
+    label = {"default": f"{lay['default']} (the default body's exhaustive optimum)",
+             "worst": f"{lay['worst']} (`optimize --method bo --objective worst`)"}
+    for k in ("default", "worst"):
+        people = ev[k]["people"]
+        cells = [f"{p['effort']['mean']:.2f} ± {p['effort']['std']:.2f}" for p in people]
+        rows.append(f"| {label[k]} | " + " | ".join(cells) + f" | {ev[k]['population']['worst_person']} "
+                    f"({ev[k]['population']['worst']:.2f}) |")
+    w0, w1 = ev["default"]["population"], ev["worst"]["population"]
+    who = w0["worst_person"]
+    on_new = next(p for p in ev["worst"]["people"] if p["name"] == who)["effort"]["mean"]
+    return {"table": "\n".join(rows),
+            "summary": (f"the worst-off person on the default body's optimum, {who}, has "
+                        f"F = {w0['worst']:.2f} there and {on_new:.2f} on the worst-objective "
+                        f"layout ({100 * (on_new / w0['worst'] - 1):+.0f} %); that layout's "
+                        f"worst-off person has F = {w1['worst']:.2f} (10 trials, seeds 0-9)"),
+            "runs": (f"exhaustive over the default body's {d['default_optimum']['feasible_layouts']:,} "
+                     f"layouts in {d['default_optimum']['wall_s']:.0f} s; BO over the three people "
+                     f"({d['worst_run']['evaluations']} evaluations, each 3 bodies x 1 trial) in "
+                     f"{d['worst_run']['wall_s']:.0f} s")}
+
+
+register(Section("population", "the default body's optimum against the three people's "
+                 "--objective worst optimum (docs/designs/three-people.toml)",
+                 run_population, render_population))
+
+
+# -- a designer's 4 x 8 panel: every method's gap to the exhaustive ground truth ----------------
+
+EDGES = str(ROOT / "docs" / "designs" / "settings-panel-edges.toml")
+GAP_METHODS = ("exhaustive", "rl", "bo", "heuristic", "random", "static")
+
+
+def run_design_gaps(r: Runner) -> dict:
+    check = r.studio("design", "check", EDGES)
+    # Exhaustive first; the others read its stored trials (common seeds: the same trials),
+    # so their wall times are not comparable and are not shown.
+    runs = {m: r.studio("optimize", "--method", m, "--design", EDGES, store="gaps")
+            for m in GAP_METHODS}
+    return {"check": check, "runs": runs}
+
+
+def render_design_gaps(d: dict) -> dict[str, str]:
+    runs = d["runs"]
+    opt = runs["exhaustive"]["best_effort"]
+    rows = ["| method | best layout (ok, cancel, menu, back) | best F | gap to the optimum | "
+            "evaluations (default budget) |", "| --- | --- | --- | --- | --- |"]
+    for m in GAP_METHODS:
+        x = runs[m]
+        gap = "0 (the optimum)" if m == "exhaustive" else f"{100 * (x['best_effort'] / opt - 1):.1f} %"
+        rows.append(f"| {m} | {','.join(map(str, x['best_layout']))} | {x['best_effort']:.3f} | "
+                    f"{gap} | {x['evaluations']:,} |")
+    ex = runs["exhaustive"]
+    return {"table": "\n".join(rows),
+            "exhaustive": (f"{ex['feasible_layouts']:,} feasible layouts, {ex['wall_s'] / 60:.1f} "
+                           "min on both cores")}
+
+
+register(Section("design_gaps", "every optimizer on docs/designs/settings-panel-edges.toml "
+                 "against its exhaustive optimum", run_design_gaps, render_design_gaps))
+
+
+# -- speed --------------------------------------------------------------------------------------
+
+def run_bench(r: Runner) -> dict:
+    return r.studio("bench")
+
+
+def render_bench(d: dict) -> dict[str, str]:
+    return {"table": bench_table(d)}
+
+
+def bench_table(b: dict) -> str:
+    def spread(s: dict, scale: float = 1.0, unit: str = "", digits: int = 1) -> str:
+        return (f"{s['median'] * scale:,.{digits}f}{unit} ({s['min'] * scale:,.{digits}f}-"
+                f"{s['max'] * scale:,.{digits}f})")
+
+    rows = ["| figure | value |", "| --- | --- |",
+            f"| raw physics of the scene | {spread(b['physics_steps_per_s'] if isinstance(b['physics_steps_per_s'], dict) else b['physics_steps_per_s_spread'], digits=0)} mj_step/s |",
+            f"| one three-button planner trial (8,9,10, {b['planner_trial_physics_steps']:,} "
+            f"physics steps) | {spread(b['planner_trial_s_spread'], 1e3, ' ms')} = "
+            f"**{b['planner_overhead_ratio']:.2f}x** raw stepping |"]
+    for p in b.get("planner_overhead_ratio_per_body", []):
+        rows.append(f"| planner overhead, {p['person']} ({p['arm']} arm, scale {p['scale']:.3f}) | "
+                    f"{p['planner_overhead_ratio']:.2f}x raw stepping (CPU time) |")
+    if "population_3_people" in b:
+        p = b["population_3_people"]
+        rows.append(f"| three people, one trial of 8,9,10 each | "
+                    f"{p['population_s']['median'] * 1e3:.0f} ms = **{p['ratio']:.2f}x** one "
+                    f"person's {p['one_person_s']['median'] * 1e3:.0f} ms |")
+    c = b.get("physics_steps_per_s_all_cores")
+    if c:
+        rows.append(f"| physics ceiling, one stepping process per core ({c['processes']}) | "
+                    f"{c['steps_per_s']:,.0f} mj_step/s = {c['steps_per_s'] / 25:,.0f} control "
+                    "steps/s |")
+    if "costmap_18_cells_s" in b:
+        rows.append(f"| cost map, 18 cells x 1 trial | {b['costmap_18_cells_s']:.2f} s |")
+    if "tree_layouts_per_s_one_core" in b:
+        rows.append(f"| prefix tree, three-button layouts per second on one core | "
+                    f"{b['tree_layouts_per_s_one_core']:.0f} |")
+    if "costmap_4x8_s" in b:
+        rows.append(f"| 4 x 8 panel: cost map, {b['costmap_4x8_cells']} cells x 1 trial | "
+                    f"{b['costmap_4x8_s']:.2f} s |")
+        rows.append(f"| 4 x 8 panel: exhaustive search, layouts per second on one core | "
+                    f"{b['exhaustive_4x8_layouts_per_s_one_core']:.1f} |")
+    skip = {"machine", "sections", "physics_steps_per_s", "physics_steps_per_s_spread",
+            "planner_trial_s", "planner_trial_s_spread", "planner_trial_physics_steps",
+            "planner_overhead_ratio", "planner_overhead_ratio_per_body",
+            "planner_overhead_ratio_worst_body", "population_3_people",
+            "physics_steps_per_s_all_cores", "costmap_18_cells_s", "costmap_success",
+            "tree_layouts_per_s_one_core", "costmap_4x8_s", "costmap_4x8_cells",
+            "exhaustive_4x8_layouts_per_s_one_core", "exhaustive_4x8_feasible_layouts"}
+    for k, v in b.items():
+        if k in skip:
+            continue
+        rows.append(f"| `{k}` | {_value(v)} |")
+    return "\n".join(rows)
+
+
+def _value(v) -> str:
+    if isinstance(v, dict) and "median" in v:
+        return f"{v['median']:.4g} ({v['min']:.4g}-{v['max']:.4g}, {v['repeats']} repeats)"
+    if isinstance(v, float):
+        return f"{v:.4g}"
+    if isinstance(v, dict):
+        return ", ".join(f"{k} {_value(x)}" for k, x in v.items() if not isinstance(x, (list, dict)))
+    return str(v)
+
+
+register(Section("bench", "python -m studio bench --json", run_bench, render_bench))

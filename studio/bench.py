@@ -181,10 +181,12 @@ def _hook(key: str, module: str, func: str, label: str, out: dict, lines: list[s
     lines.append(f"{label}: {shown:.4g}" if isinstance(shown, (int, float)) else f"{label}: {shown}")
 
 
-def run_bench(repeats: int = 5, only: tuple[str, ...] | None = None) -> tuple[dict, str]:
+def run_bench(repeats: int = 5, only: tuple[str, ...] | None = None,
+              design: str | None = None) -> tuple[dict, str]:
     """Every section (or the ``only`` ones, in ``SECTIONS`` order), one progress line per
     section on stderr. Returns (the JSON payload, its text). ``planner_overhead_ratio``
-    needs both the physics and the planner sections."""
+    needs both the physics and the planner sections. design: a design file the
+    ``design-4x8`` section times instead of the 4 x 8 examples of docs/designs."""
     from studio.progress import note
 
     chosen = [s for s in SECTIONS if only is None or s in only]
@@ -197,6 +199,10 @@ def run_bench(repeats: int = 5, only: tuple[str, ...] | None = None) -> tuple[di
                     "mujoco": mujoco.__version__, "processor": platform.processor() or platform.machine()},
         "sections": chosen,
     }
+    if design is not None:
+        from studio.design.design import load_design
+        load_design(str(design))            # a bad file fails here, before any section
+        out["design_file"] = str(design)
     lines: list[str] = []
     t_all = time.perf_counter()
     for i, name in enumerate(chosen, 1):
@@ -293,9 +299,85 @@ def _rl_trial(repeats: int, out: dict, lines: list[str]) -> None:
         lines.append(f"RL user trial: not measured ({out['rl_trial_s']['error']})")
 
 
+def population_ratio(repeats: int = 5) -> dict:
+    """Wall time of one trial of 8,9,10 for the three people of docs/designs/three-people.toml
+    (``evaluate_population``, no store) over one trial for the default body (``evaluate``),
+    both on warm scenes; the median ratio over ``repeats`` alternating rounds."""
+    from studio.design.design import builtin_design
+    from studio.evaluate.evaluation import evaluate
+    from studio.evaluate.population import evaluate_population
+
+    one, three = builtin_design("method-three"), _design_file(THREE_PEOPLE)
+    evaluate_population("8,9,10", three, trials=1)            # builds and warms the scenes
+    evaluate("8,9,10", one, trials=1)
+    pop_s, one_s = [], []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        evaluate_population("8,9,10", three, trials=1)
+        pop_s.append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        evaluate("8,9,10", one, trials=1)
+        one_s.append(time.perf_counter() - t0)
+    return {"population_s": _stats(pop_s), "one_person_s": _stats(one_s),
+            "people": len(three.people),
+            "ratio": statistics.median(p / o for p, o in zip(pop_s, one_s))}
+
+
+def _population(repeats: int, out: dict, lines: list[str]) -> None:
+    r = population_ratio(repeats)
+    out["population_3_people"] = r
+    lines.append(f"population of {r['people']} people, one trial of 8,9,10: "
+                 f"{r['population_s']['median'] * 1e3:.0f} ms against "
+                 f"{r['one_person_s']['median'] * 1e3:.0f} ms for one person = "
+                 f"{r['ratio']:.2f}x (median of {r['population_s']['repeats']} rounds)")
+
+
+#: The 4 x 8 examples of docs/designs (the bench times their cost map and exhaustive search).
+PANEL = "settings-panel.toml"
+PANEL_EDGES = "settings-panel-edges.toml"
+THREE_PEOPLE = "three-people.toml"
+
+
+def _design_file(name: str):
+    from pathlib import Path
+
+    from studio.design.design import load_design
+    return load_design(str(Path(__file__).resolve().parents[1] / "docs" / "designs" / name))
+
+
+def _design_4x8(repeats: int, out: dict, lines: list[str]) -> None:
+    from studio.design.space import LayoutSpace
+    from studio.evaluate.prefix_tree import evaluate_tree
+
+    if "design_file" in out:
+        from studio.design.design import load_design
+        panel = edges = load_design(out["design_file"])
+    else:
+        panel, edges = _design_file(PANEL), _design_file(PANEL_EDGES)
+    t0 = time.perf_counter()
+    cells = costmap("planner", trials=1, design=panel)
+    out["costmap_4x8_s"] = time.perf_counter() - t0
+    out["costmap_4x8_cells"] = len(cells)
+    layouts = [lay for lay in LayoutSpace(edges).enumerate()][:60]
+    evaluate_tree(layouts[:2], get_task(edges), "planner", 0)  # warm the scene
+    t0 = time.perf_counter()
+    evaluate_tree(layouts, get_task(edges), "planner", 0)
+    rate = len(layouts) / (time.perf_counter() - t0)
+    out["exhaustive_4x8_layouts_per_s_one_core"] = rate
+    feasible = LayoutSpace(panel).count()
+    out["exhaustive_4x8_feasible_layouts"] = {panel.name: feasible,
+                                              edges.name: LayoutSpace(edges).count()}
+    lines.append(f"design {panel.name!r}: cost map of {len(cells)} cells x 1 trial in "
+                 f"{out['costmap_4x8_s']:.2f} s; exhaustive search through the prefix tree "
+                 f"{rate:.1f} layouts/s on one core ({len(layouts)} layouts of {edges.name!r}; "
+                 f"all {feasible:,} feasible layouts of {panel.name!r} would take "
+                 f"{feasible / rate / 60:.0f} min on one core)")
+
+
 _SECTION_FUNCS: dict[str, Callable] = {
-    "physics": _physics, "planner": _planner, "bodies": _bodies, "all-cores": _all_cores, "costmap": _costmap,
-    "tree": _tree, "rl-trial": _rl_trial,
+    "physics": _physics, "planner": _planner, "bodies": _bodies, "population": _population,
+    "all-cores": _all_cores, "costmap": _costmap, "tree": _tree, "design-4x8": _design_4x8,
+    "rl-trial": _rl_trial,
     **{name: (lambda repeats, out, lines, name=name: [
         _hook(*spec, out, lines) for spec in [HOOKS[name], *MORE_HOOKS.get(name, [])]])
        for name in HOOKS},

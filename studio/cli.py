@@ -122,7 +122,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="fine-tuning episode length (s), at most 600")
     t.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     _design_arg(t, "validate the shipped policy on this design for each of its people (no "
-                "training): bodies it presses for at 95 % or more are served from then on")
+                "training): bodies it presses for at 95 %% or more are served from then on")
 
     b = _sub(sub, "bench", "speed as ratios against raw MuJoCo stepping (progress on stderr)")
     b.add_argument("--repeats", type=cliargs.int_range(1, cliargs.REPEATS_MAX), default=5)
@@ -348,7 +348,7 @@ def cmd_train_motion(args):
 
 def cmd_bench(args):
     from studio.bench import run_bench
-    return run_bench(repeats=args.repeats, only=args.only)
+    return run_bench(repeats=args.repeats, only=args.only, design=args.design)
 
 
 def cmd_serve(args) -> int:

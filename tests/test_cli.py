@@ -166,3 +166,22 @@ def test_plot_module_draws_saved_results_and_refuses_bad_files(tmp_path):
         p = subprocess.run([*plot, *bad], capture_output=True, text=True, timeout=120)
         assert p.returncode == 2 and len(p.stderr.strip().splitlines()) == 1, p.stderr
         assert "Traceback" not in p.stderr
+
+
+@pytest.mark.parametrize("command", ["serve", "evaluate", "optimize", "compare", "costmap",
+                                     "train-motion", "bench", "design check", "design new",
+                                     "check", "report"])
+def test_every_command_explains_itself(command):
+    """``--help`` of every command prints its usage and exits 0 (a '%' in a help text once
+    made train-motion's help a traceback)."""
+    r = studio(*command.split(), "--help")
+    assert r.returncode == 0, r.stderr[-500:]
+    assert r.stdout.startswith("usage: studio " + command) and "Traceback" not in r.stderr
+
+
+def test_bench_refuses_a_bad_design_before_it_measures(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[canvas]\nrows = 0\n")
+    r = studio("bench", "--only", "design-4x8", "--design", str(bad))
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1, r.stderr
+    assert "rows" in r.stderr and "bench [" not in r.stderr
