@@ -377,3 +377,154 @@ def _value(v) -> str:
 
 
 register(Section("bench", "python -m studio bench --json", run_bench, render_bench))
+
+
+# -- the optimizers on the method's designs -----------------------------------------------------
+
+THREE_METHODS = ("exhaustive", "rl", "bo", "random", "static")
+
+
+def _plot(r: Runner, runs: dict, png: str, optimum: float | None = None) -> None:
+    files = [r.file(f"{name}.json", json.dumps(x)) for name, x in runs.items()]
+    extra = ["--optimum", repr(optimum)] if optimum is not None else []
+    r.studio(*files, "--png", png, *extra, module="studio.optimize.plot", as_json=False)
+
+
+def run_optimize_three(r: Runner) -> dict:
+    runs = {m: r.studio("optimize", "--method", m) for m in THREE_METHODS}   # each on an empty store
+    _plot(r, runs, "static/optimizer_curves.png")
+    return {"runs": runs}
+
+
+def _first_within(history: list[float], optimum: float, gap: float = 0.02) -> int | None:
+    return next((i + 1 for i, b in enumerate(history) if b <= optimum * (1 + gap)), None)
+
+
+def render_optimize_three(d: dict) -> dict[str, str]:
+    runs = d["runs"]
+    opt = runs["exhaustive"]["best_effort"]
+    rows = ["| method | best layout | F | gap to optimum | evaluations | first within 2 % | wall |",
+            "| --- | --- | --- | --- | --- | --- | --- |"]
+    for m in THREE_METHODS:
+        x = runs[m]
+        first = _first_within(x["history"], opt)
+        gap = "0 (the optimum)" if m == "exhaustive" else f"{100 * (x['best_effort'] / opt - 1):.1f} %"
+        rows.append(f"| {m} | {','.join(map(str, x['best_layout']))} | {x['best_effort']:.3f} | "
+                    f"{gap} | {x['evaluations']:,} | "
+                    f"{'evaluation ' + format(first, ',') if first else 'not reached'} | "
+                    f"{x['wall_s']:.0f} s |")
+    ex = runs["exhaustive"]
+    return {"table": "\n".join(rows),
+            "optimum": f"{','.join(map(str, ex['best_layout']))} (F = {opt:.3f})",
+            "exhaustive": (f"{ex['evaluations']:,} layouts in {ex['wall_s']:.0f} s "
+                           f"({ex['evaluations'] / ex['wall_s']:.0f} layouts/s on both cores)")}
+
+
+register(Section("optimize_three", "every method on method-three at its default budget, "
+                 "each on an empty store; static/optimizer_curves.png",
+                 run_optimize_three, render_optimize_three))
+
+
+REPLAYS = (("rl", 12), ("bo", 3), ("random", 20))
+
+
+def run_optimize_replay(r: Runner) -> dict:
+    return {m: r.studio("--seeds", str(n), "--method", m, store="replay",
+                        module="studio.optimize.replay") for m, n in REPLAYS}
+
+
+def render_optimize_replay(d: dict) -> dict[str, str]:
+    rows = ["| method (method seeds) | after 265 evaluations: median gap (max), runs within 2 % | "
+            "at its default budget: runs within 2 %, median gap |", "| --- | --- | --- |"]
+    for m, n in REPLAYS:
+        x = d[m]
+        worst = max(run["gap_at"] for run in x["runs"])
+        ends = [run["evaluations"] for run in x["runs"]]
+        rows.append(f"| {m} ({n}) | {x['median_gap_at']:.1f} % ({worst:.1f} %), "
+                    f"{x['within_gap_at']} of {n} | {max(ends):,} evaluations: "
+                    f"{x['within_gap_end']} of {n}, {x['median_gap_end']:.1f} % |")
+    return {"table": "\n".join(rows),
+            "optimum": f"{','.join(map(str, d['rl']['optimum_layout']))} (F = {d['rl']['optimum']:.3f})"}
+
+
+register(Section("optimize_replay", "rl, bo and random rerun with other method seeds on the "
+                 "exhaustive table (trial seed 0)", run_optimize_replay, render_optimize_replay))
+
+
+FIVE_METHODS = ("heuristic", "random", "bo", "rl", "static")
+
+
+def run_optimize_five(r: Runner) -> dict:
+    runs = {}
+    for m in FIVE_METHODS:
+        budget = () if m == "static" else ("--budget", "265")
+        runs[m] = r.studio("optimize", "--method", m, "--buttons", "5", "--trials", "3", *budget)
+    best = min(x["best_effort"] for x in runs.values())
+    _plot(r, {m: runs[m] for m in FIVE_METHODS if m != "static"},
+          "static/optimizer_curves_five.png", optimum=best)
+    return {"runs": runs}
+
+
+def render_optimize_five(d: dict) -> dict[str, str]:
+    runs = d["runs"]
+    h = runs["heuristic"]["best_effort"]
+    rows = ["| method | best layout (buttons 1-5) | F | Σπ_iF_i | vs heuristic | evaluations | wall |",
+            "| --- | --- | --- | --- | --- | --- | --- |"]
+    for m in FIVE_METHODS:
+        x = runs[m]
+        vs = "" if m == "heuristic" else f"{100 * (x['best_effort'] / h - 1):+.1f} %"
+        w = x.get("weighted_effort")
+        rows.append(f"| {m} | {','.join(map(str, x['best_layout']))} | {x['best_effort']:.3f} | "
+                    f"{'' if w is None else format(w, '.3f')} | {vs} | {x['evaluations']:,} | "
+                    f"{x['wall_s']:.0f} s |")
+    return {"table": "\n".join(rows)}
+
+
+register(Section("optimize_five", "heuristic, random, bo and rl on method-five, 265 evaluations "
+                 "of 3 trials each; static/optimizer_curves_five.png",
+                 run_optimize_five, render_optimize_five))
+
+
+# -- the method's noisy setting: fresh trial seeds for every evaluation ---------------------------
+
+FRESH_SEEDS = (1, 2)
+
+
+def run_fresh_seeds(r: Runner) -> dict:
+    runs = {f"{m} seed {s}": r.studio("optimize", "--method", m, "--fresh-seeds", "--seed", str(s))
+            for m in ("bo", "rl") for s in FRESH_SEEDS}
+    layouts = []
+    for x in runs.values():
+        lay = ",".join(map(str, x["best_layout"]))
+        if lay not in layouts:
+            layouts.append(lay)
+    args = [a for lay in layouts for a in ("--layout", lay)]
+    if len(layouts) > 1:
+        held_out = r.studio("compare", *args, "--trials", "30", "--seed", "1000")
+    else:
+        held_out = r.studio("evaluate", *args, "--trials", "30", "--seed", "1000")
+    return {"runs": runs, "layouts": layouts, "held_out": held_out}
+
+
+def render_fresh_seeds(d: dict) -> dict[str, str]:
+    held = d["held_out"]
+    by_layout = {",".join(map(str, e["layout"])): e for e in held.get("layouts", [held])}
+    rows = ["| run | layout it reports | its F over its own draws | evaluations | held-out F "
+            "(30 trials, seeds 1000-1029) |", "| --- | --- | --- | --- | --- |"]
+    for name, x in d["runs"].items():
+        lay = ",".join(map(str, x["best_layout"]))
+        e = by_layout.get(lay)
+        ho = f"{e['effort']['mean']:.3f} ± {e['effort']['std']:.3f}" if e else ""
+        rows.append(f"| {name} | {lay} | {x['best_effort']:.3f} | {x['evaluations']:,} | {ho} |")
+    out = {"table": "\n".join(rows)}
+    f = held.get("friedman") or {}
+    if f.get("chi2") is not None:
+        out["friedman"] = (f"Friedman chi2({f['df']}) = {f['chi2']:.1f}, p = {f['p']:.2g} over "
+                           f"the {len(d['layouts'])} distinct layouts")
+    else:
+        out["friedman"] = f.get("note", "one layout: nothing to test")
+    return out
+
+
+register(Section("fresh_seeds", "bo and the UI agent with --fresh-seeds (the method's noisy "
+                 "setting), their layouts on held-out seeds", run_fresh_seeds, render_fresh_seeds))

@@ -57,7 +57,9 @@ def machine() -> dict:
 def git_commit() -> str:
     r = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True,
                        text=True)
-    dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=ROOT,
+    # "+dirty" when the code that ran differs from the commit (documents do not count).
+    dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no", "--",
+                            "studio", "scripts", "pyproject.toml", "models"], cwd=ROOT,
                            capture_output=True, text=True).stdout.strip()
     return r.stdout.strip() + ("+dirty" if dirty else "")
 
@@ -70,14 +72,18 @@ class Runner:
         self._trees: list[Path] = []
         self._tmp = tempfile.TemporaryDirectory(prefix="figures-")
 
-    def studio(self, *args: str, store: str | None = None, cwd: Path = ROOT) -> dict:
-        """``python -m studio ARGS --json`` -> its JSON; ``store`` names a shared store folder."""
+    def studio(self, *args: str, store: str | None = None, cwd: Path = ROOT,
+               module: str = "studio", as_json: bool = True) -> dict:
+        """``python -m studio ARGS --json`` -> its JSON; ``store`` names a shared store folder.
+        module: another ``python -m`` entry point of the package; as_json=False: no --json,
+        the output is returned as {"stdout": text}."""
         folder = Path(self._tmp.name) / (store or f"run{len(self.commands)}")
         folder.mkdir(exist_ok=True)
         env = {**os.environ, "STUDIO_SESSIONS": str(folder), "PYTHONUNBUFFERED": "1",
                "PYTHONPATH": str(cwd)}
-        cmd = [sys.executable, "-m", "studio", *args, "--json"]
-        shown = "python -m studio " + " ".join(args) + " --json"
+        tail = ["--json"] if as_json else []
+        cmd = [sys.executable, "-m", module, *args, *tail]
+        shown = f"python -m {module} " + " ".join([*args, *tail])
         sys.stderr.write(f"figures: {shown}\n")
         t0 = time.perf_counter()
         r = subprocess.run(cmd, cwd=cwd, env=env, stdout=subprocess.PIPE, text=True)
@@ -86,7 +92,7 @@ class Runner:
             raise SystemExit(f"figures: {shown} exited {r.returncode}")
         self.commands.append({"command": shown, "wall_s": round(wall, 2),
                               **({"commit": cwd.name[5:]} if cwd != ROOT else {})})
-        return json.loads(r.stdout)
+        return json.loads(r.stdout) if as_json else {"stdout": r.stdout}
 
     def file(self, name: str, text: str) -> str:
         """Write a scratch file (a design, say) for the commands; returns its path."""
