@@ -153,11 +153,12 @@ def run_sections(names: list[str]) -> None:
         load0 = os.getloadavg()
         t0 = time.perf_counter()
         started = datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+        commit = git_commit()                   # the code as the run starts
         try:
             data = s.run(runner)
         finally:
             runner.close()
-        meta = {"section": name, "started": started, "commit": git_commit(),
+        meta = {"section": name, "started": started, "commit": commit,
                 "machine": machine(), "load_before": [round(x, 2) for x in load0],
                 "load_after": [round(x, 2) for x in os.getloadavg()],
                 "wall_s": round(time.perf_counter() - t0, 1), "commands": runner.commands}
