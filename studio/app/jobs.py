@@ -3,7 +3,9 @@
 (The Jobs tab that starts and shows them is ``studio/app/tabs/jobs.py``; the Compare tab
 starts comparisons and reports.) Every job works on a design: its config carries the
 design's data (``design``, the keys of a design file) and ``design_hash``, and the design
-is kept in the store's designs table when the job starts. Rows of older studios (an
+is kept in the store's designs table when the job starts. A design with several people is
+optimized, compared and reported on its population under the config's ``objective``
+(mean | worst, default mean; the People folder's choice). Rows of older studios (an
 optimization with ``buttons``, a comparison with ``task``) name the method's designs.
 A report job writes ``studio.report``'s HTML page (``build_report``, ``render_html``) to
 ``sessions/reports/report-<job>.html``.
@@ -98,7 +100,8 @@ def optimize_config(config: dict):
     kw = dict(user=config.get("user", "planner"), budget=config.get("budget"),
               trials=config.get("trials", 1), seed=config.get("seed", 0))
     if takes_designs():
-        return OptimizeConfig(config.get("method"), design=design, **kw)
+        return OptimizeConfig(config.get("method"), design=design,
+                              objective=config.get("objective", "mean"), **kw)
     buttons = method_buttons(design)
     if buttons is None:
         raise JobError(f"optimizing design {design.name!r} needs optimizers that take designs "
@@ -194,7 +197,8 @@ def _job_main(store_path: str, job_id: int, kind: str, config: dict, event,
                                       user=config.get("user", "planner"), task=design,
                                       trials=int(config.get("trials", 10)),
                                       seed=int(config.get("seed", 0)), store=store,
-                                      progress=progress)
+                                      progress=progress,
+                                      objective=config.get("objective", "mean"))
             except _Cancelled:
                 store.update_job(job_id, status="interrupted" if cancel.orphaned() else "cancelled")
                 store.close()
@@ -250,6 +254,7 @@ def _report(store: Store, job_id: int, config: dict, cancel, write) -> bool:
                            trials=int(config.get("trials", 10)), seed=int(config.get("seed", 0)),
                            costmap_trials=int(config.get("costmap_trials", 3)),
                            names=config.get("names"), store=store,
+                           objective=config.get("objective", "mean"),
                            command="the studio's Compare tab", progress=progress)
     except _Cancelled:
         return False

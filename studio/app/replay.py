@@ -62,6 +62,7 @@ class Replay:
     effort: float
     sequence: tuple[int, ...] = ()      # the presses the trial asked for, in order
     names: tuple[str, ...] = ()         # the buttons' names, in layout order
+    body: str = ""                      # the scene's body_hash: whose arm the qpos pose
 
     @classmethod
     def from_rollout(cls, scene: Scene, controller, rollout: Rollout,
@@ -80,7 +81,8 @@ class Replay:
                    share=share, press_steps=tuple(rollout.press_steps),
                    step_button=steps_b, step_cell=steps_c, success=rollout.success,
                    effort=rollout.effort, sequence=tuple(rollout.sequence),
-                   names=tuple(names) or tuple(str(i + 1) for i in range(len(rollout.layout))))
+                   names=tuple(names) or tuple(str(i + 1) for i in range(len(rollout.layout))),
+                   body=scene.body_hash)
 
     @property
     def n(self) -> int:

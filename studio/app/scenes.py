@@ -1,10 +1,12 @@
-"""The studio's scenes: ``scene_for`` of a design's task, and only the last few kept.
+"""The studio's scenes: ``scene_for`` of a design's task (for a person), only the last few kept.
 
 ``studio.sim.scene.scene_for`` caches one compiled scene per configuration for the life
 of the process (about 50 MB each), and ``studio.users.get_user`` one controller per
 scene. A designer typing a canvas width makes a new configuration with every valid
 keystroke, so the studio keeps the ``KEEP`` scenes it used last and lets go of the others
 (``_forget``: they leave both caches and are rebuilt, in about 0.3 s, if asked for again).
+A design with three people uses up to six (each person's task and cost-map scenes), so
+``KEEP`` is eight; another person's body takes 1-5 s to build the first time.
 """
 
 from __future__ import annotations
@@ -12,12 +14,12 @@ from __future__ import annotations
 import threading
 from collections import OrderedDict
 
-from studio.design.design import Design
+from studio.design.design import Design, Person
 from studio.design.task import Task, get_task
 from studio.evaluate.evaluation import costmap_task
 from studio.sim.scene import Scene, scene_for
 
-KEEP = 6
+KEEP = 8
 
 
 class Scenes:
@@ -28,8 +30,8 @@ class Scenes:
         self._used: OrderedDict[str, Scene] = OrderedDict()     # scene hash -> scene
         self._lock = threading.Lock()
 
-    def of_task(self, task: Task) -> Scene:
-        scene = scene_for(task)
+    def of_task(self, task: Task, person: Person | None = None) -> Scene:
+        scene = scene_for(task, person)
         with self._lock:
             self._used[scene.hash] = scene
             self._used.move_to_end(scene.hash)
@@ -38,13 +40,14 @@ class Scenes:
             _forget(s)
         return scene
 
-    def of(self, design: Design) -> Scene:
-        """The scene of the design's task (its canvas and buttons)."""
-        return self.of_task(get_task(design))
+    def of(self, design: Design, person: Person | None = None) -> Scene:
+        """The scene of the design's task (its canvas and buttons) for ``person``'s body
+        (None: the model as built)."""
+        return self.of_task(get_task(design), person)
 
-    def of_costmap(self, design: Design) -> Scene:
-        """The scene of the design's cost map (one button pressed from rest)."""
-        return self.of_task(costmap_task(design))
+    def of_costmap(self, design: Design, person: Person | None = None) -> Scene:
+        """The scene of the design's cost map (one button pressed from rest) for ``person``."""
+        return self.of_task(costmap_task(design), person)
 
     def __len__(self) -> int:
         with self._lock:

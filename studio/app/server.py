@@ -4,7 +4,8 @@
 the session) behind one lock, the store, the job processes, the worker threads, the
 viser server and the MuJoCo scene of the session's design (``scene_for`` its task; the
 first is built in a thread, so HTTP answers at once; another design draws its own canvas,
-``show_design``). Each tab
+``show_design``; the selected person's arm is drawn from their own scene, built in the
+body worker, ``show_body``). Each tab
 of the page is a module of ``studio.app.tabs`` over these (``tabs/__init__.py`` says how
 to add one). ``serve()`` runs a StudioApp until it is asked to stop.
 
@@ -78,6 +79,7 @@ class StudioApp:
         self.side_worker = Worker("studio-replay")    # replays of other users (RL)
         self.costmap_worker = Worker("studio-costmap")
         self.design_worker = Worker("studio-design")   # a design's check and job methods
+        self.body_worker = Worker("studio-body")       # the selected person's scene and arm
         gui = self.server.gui
         gui.configure_theme(control_width="large", dark_mode=False, show_logo=False,
                             brand_color=(52, 120, 220))
@@ -110,16 +112,52 @@ class StudioApp:
             client.camera.look_at = look
 
     def show_design(self) -> None:
-        """Draw the session's design in the scene if it is not drawn yet (under the lock)."""
+        """Draw the session's design in the scene if it is not drawn yet, and the selected
+        person's arm (under the lock)."""
         with self.lock:
             design = self.state.design
-            if self.view is None or self.view.design == design:
+            if self.view is None:
                 return
-            scene = self.scenes.of(design)
-            self.view.set_design(scene, design)
-            self.scene = scene
-            self.view.set_layout(self.state.layout)
-            self.tabs.layout.redraw_costmap()
+            if self.view.design != design:
+                scene = self.scenes.of(design)
+                self.view.set_design(scene, design)
+                self.scene = scene
+                self.view.set_layout(self.state.layout)
+                self.tabs.layout.redraw_costmap()
+            self.show_body()
+
+    def body_shown(self) -> bool:
+        """Whether the view draws the selected person's body (under the lock)."""
+        from studio.sim.scene import body_of
+
+        return self.drawing is not None and self.drawing.scene.body == body_of(
+            self.state.selected)
+
+    def show_body(self) -> None:
+        """Draw the selected person's arm: their scene (1-5 s the first time) and drawing
+        are built in the body worker, then drawn if that person is still selected."""
+        with self.lock:
+            if self.view is None or self.body_shown():
+                return
+            design, person = self.state.design, self.state.selected
+
+        def job():
+            from studio.app.arm import get_drawing
+            return get_drawing(self.scenes.of(design, person))
+
+        def done(out) -> None:
+            with self.lock:
+                if isinstance(out, Exception):
+                    self.tabs.layout.people.say(f"The arm of {person.name!r} could not be "
+                                                f"built: {out}", "error")
+                    return
+                if self.state.design != design or self.state.selected != person:
+                    return                 # another person or design since; theirs follows
+                self.drawing = out
+                self.view.set_body(out)
+                self.tabs.replay.draw_frame()
+
+        self.body_worker.submit(job, done)
 
     def check_design(self) -> None:
         """Check the session's design in the design worker (``design check``'s text and the
@@ -146,13 +184,14 @@ class StudioApp:
         self.design_worker.submit(job, done)
 
     def wait_idle(self, timeout: float = 30.0) -> bool:
-        """True once the evaluation of the current layout is shown and the design is checked
-        (for tests and the bench)."""
+        """True once the evaluation of the current layout is shown, the design is checked and
+        the selected person's arm is drawn (for tests and the bench)."""
         deadline = time.monotonic() + timeout
         while time.monotonic() < deadline:
             with self.lock:
                 if not self.state.evaluating and self.state.evaluation_key == self.state.key \
-                        and self.design_worker.idle():
+                        and self.design_worker.idle() and self.body_worker.idle() \
+                        and (self.view is None or self.body_shown()):
                     return True
             time.sleep(0.01)
         return False
@@ -165,11 +204,11 @@ class StudioApp:
             from studio.app.view import SceneView
 
             with self.lock:
-                design = self.state.design
+                design, person = self.state.design, self.state.selected
             scene = self.scenes.of(design)
             if self.stopping.is_set():
                 return
-            drawing = get_drawing(scene)
+            drawing = get_drawing(self.scenes.of(design, person))
             if self.stopping.is_set():
                 return
             view = SceneView(self.server, scene, drawing, design)
@@ -200,6 +239,7 @@ class StudioApp:
         self.side_worker.stop()
         self.costmap_worker.stop()
         self.design_worker.stop()
+        self.body_worker.stop()
         self.job_manager.shutdown()
         try:
             with quiet_stdout():

@@ -6,6 +6,11 @@ on ``scene_for`` that task and reduced with the same ``summarize_trials`` that
 ``evaluate --design FILE --trials 1`` number, and the rollout behind it is kept for the
 replay.
 A worker thread serves the newest request only: dragging quickly never queues stale work.
+
+``compute_people`` does this for every person of the design (people with the same body
+share one trial, as ``evaluate_population`` does), so the population on screen is
+``evaluate_population(layout, design, trials=1, seed=seed)``: a layout change for three
+people costs three trials.
 """
 
 from __future__ import annotations
@@ -19,10 +24,11 @@ from dataclasses import dataclass
 from typing import Callable
 
 from studio.app.replay import Replay
-from studio.design.design import Design
+from studio.design.design import Design, Person
 from studio.design.geometry import Layout
 from studio.design.task import get_task
 from studio.evaluate.evaluation import Evaluation, get_user, summarize_trials
+from studio.evaluate.population import Population, body_of
 from studio.evaluate.trial import trial_of
 from studio.sim.scene import Scene, scene_for
 from studio.sim.simulate import run_rollout
@@ -39,14 +45,15 @@ class Result:
 
 
 def compute(design: Design, cells: tuple[int, ...], seed: int, user: str = "planner",
-            scene: Scene | None = None) -> Result:
+            scene: Scene | None = None, person: Person | None = None) -> Result:
     """One trial of ``user`` on the layout of ``design``: its Evaluation and its Replay.
 
-    ``scene``: the design's scene (default ``scene_for`` its task)."""
+    ``scene``: the design's scene for ``person`` (default ``scene_for`` its task and
+    ``person``; None: the model as built)."""
     t0 = time.perf_counter()
     key = (design.hash, tuple(cells), seed)
     task = get_task(design)
-    scene = scene or scene_for(task)
+    scene = scene or scene_for(task, person)
     layout = Layout(tuple(cells), task.canvas)
     controller = get_user(user, scene)      # UserError for a missing RL policy
     rollout = run_rollout(scene, controller, layout, task, seed)
@@ -54,6 +61,32 @@ def compute(design: Design, cells: tuple[int, ...], seed: int, user: str = "plan
                           time.perf_counter() - t0, design.ident(), design.button_names)
     replay = Replay.from_rollout(scene, controller, rollout, design.button_names)
     return Result(key, user, ev, replay, "", time.perf_counter() - t0)
+
+
+@dataclass(frozen=True)
+class PeopleResult:
+    """One planner trial of every person of the design on one layout (design order)."""
+
+    key: tuple
+    results: tuple[Result, ...]          # per person (the same Result for the same body)
+    population: Population
+    wall_s: float
+
+
+def compute_people(design: Design, cells: tuple[int, ...], seed: int,
+                   scene_of: Callable[[Person], Scene] | None = None) -> PeopleResult:
+    """``compute`` (planner, one trial, ``seed``) for each distinct body of the design's
+    people; ``scene_of(person)`` gives their scene (default ``scene_for``)."""
+    t0 = time.perf_counter()
+    by_body: dict[Person, Result] = {}
+    for person in design.people:
+        body = body_of(person)
+        if body not in by_body:
+            scene = scene_of(person) if scene_of is not None else None
+            by_body[body] = compute(design, cells, seed, "planner", scene=scene, person=person)
+    results = tuple(by_body[body_of(p)] for p in design.people)
+    population = Population.of(design, [r.evaluation for r in results])
+    return PeopleResult(results[0].key, results, population, time.perf_counter() - t0)
 
 
 class Worker:

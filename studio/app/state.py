@@ -13,6 +13,12 @@ The session works on one design (``design``: canvas, buttons, task, constraints)
 layout on screen is one of that design's feasible layouts. ``draft`` is what the Design
 tab's form holds, which may be malformed (then ``design_error`` says why, and ``design``
 stays the last valid design).
+
+The design's people (``design.people``; one default person when it names none) each
+evaluate the layout on screen (``population``: one planner trial each, seed ``seed``);
+``person`` is the one selected in the People folder: the 3D view draws their arm, the
+editor's F, the replay and the cost map are theirs, and ``objective`` (mean | worst)
+gives the population figure, which jobs and comparisons optimize and test.
 """
 
 from __future__ import annotations
@@ -25,6 +31,7 @@ from studio.app.replay import Replay
 from studio.design.design import Design, builtin_design
 from studio.design.geometry import Layout
 from studio.evaluate.evaluation import CellCost, Evaluation
+from studio.evaluate.population import DEFAULT_OBJECTIVE, Population
 from studio.evaluate.store import SavedLayout
 
 
@@ -63,7 +70,14 @@ class StudioState:
     layout: Layout = field(default_factory=lambda: default_layout(_method_three()))
     history: History = field(default_factory=History)
     seed: int = 0
-    # The effort of the layout on screen (planner, 1 trial), and whether it is pending.
+    # The people: who is selected (an index into design.people) and the population figure.
+    person: int = 0
+    objective: str = DEFAULT_OBJECTIVE   # mean | worst
+    people_message: str = ""             # the last refusal or notice of the People folder
+    # The effort of the layout on screen (planner, 1 trial), and whether it is pending:
+    # ``population`` for every person, ``evaluation`` the selected person's.
+    population: Population | None = None
+    results: tuple = ()                  # service.Result per person (their F and replay)
     evaluation: Evaluation | None = None
     evaluation_key: tuple | None = None
     evaluation_error: str = ""
@@ -73,7 +87,8 @@ class StudioState:
     message_level: str = "info"          # info | error
     show_costmap: bool = False
     costmap: list[CellCost] | None = None
-    costmap_design: str | None = None    # the hash of the design the cost map is of
+    costmap_design: str | None = None    # the task_hash of the design the cost map is of
+    costmap_body: object = None          # and the body (population.body_of a person) it is of
     costmap_error: str = ""
     # Replay of the chosen simulated user on the current layout.
     replay_user: str = "planner"
@@ -92,6 +107,12 @@ class StudioState:
     pending_delete: str | None = None         # "delete this saved layout?" is being asked
     deleted: list[SavedLayout] = field(default_factory=list)   # undo stack, newest last
     version: int = 0                     # bumped on every layout or design change
+
+    @property
+    def selected(self):
+        """The selected person (``studio.design.design.Person``)."""
+        people = self.design.people
+        return people[min(self.person, len(people) - 1)]
 
     @property
     def key(self) -> tuple:

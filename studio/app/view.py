@@ -16,12 +16,15 @@ Scene names are stable and hierarchical (all under ``/studio``):
 - ``/studio/canvas/button_<k>``           button k (1-based, layout order) at its size,
                                            ``.../label`` (its name), ``.../size`` (its size,
                                            and "pinned" for a pinned button)
-- ``/studio/canvas/costmap/cell_<c>``     the cost-map overlay, one tile per cell
+- ``/studio/canvas/costmap/cell_<c>``     the cost-map overlay, one tile per cell (dark,
+                                           "out of reach": the person cannot press there)
 - ``/studio/muscles``                     tendon paths coloured by the chosen quantity
 
 Every node under ``/studio/skeleton`` and ``/studio/controller`` is posed from the
 simulation (body positions and orientations after ``mj_kinematics``). A new design
-redraws ``/studio/canvas`` only (``set_design``); the arm is the same in every scene.
+redraws ``/studio/canvas`` only (``set_design``); another person redraws the arm only
+(``set_body``: their side and size; the canvas is placed from the eyes, which no body
+moves). ``drawing.scene`` is the drawn person's scene, ``scene`` the design's canvas.
 A pinned button is drawn locked (its own colour) and cannot be dragged.
 """
 
@@ -53,6 +56,7 @@ CELL_LABEL_SCALE = 0.55       # screen scale of the cell numbers
 NAME_LABEL_SCALE = 1.4        # screen scale of the name of a 0.10 m button
 SIZE_LABEL_SCALE = 0.7        # screen scale of a button's size under its name
 MUSCLE_IDLE = (190, 70, 70)
+UNREACHABLE_COLOR = (60, 60, 66)   # a cost-map cell the person cannot reach
 
 # Camera presets: (position, look_at) in world metres, for the method's canvas (a design's
 # canvas elsewhere moves both by as much: ``view_of``). The body faces -y, right is -x.
@@ -143,6 +147,7 @@ class SceneView:
         self.design = design
         self.canvas = scene.canvas
         self._frames: list = []
+        self._arm_nodes: list = []             # skeleton, controller, eye, muscles
         self._canvas_nodes: list = []          # everything under /studio/canvas
         self._buttons: list = []
         self._labels: list = []
@@ -158,15 +163,25 @@ class SceneView:
 
     # -- building ----------------------------------------------------------------------
     def build(self) -> None:
-        s, sc = self.server.scene, self.scene
+        s = self.server.scene
         s.add_grid(f"{ROOT}/floor", width=4.0, height=4.0, cell_size=0.25, section_size=1.0,
                    position=(0.0, 0.0, 0.0), shadow_opacity=0.0)
+        self._build_arm()
+        with self.server.atomic():
+            self._build_canvas()
+
+    def _build_arm(self) -> None:
+        """The skeleton, controller, eye and muscles of the drawing's body, at rest."""
+        s, sc = self.server.scene, self.drawing.scene
+        self._arm_nodes = []
+        self._frames = []
         for bm in self.drawing.bodies:
             frame = s.add_frame(f"{ROOT}/skeleton/{bm.name}", show_axes=False)
             s.add_mesh_simple(f"{ROOT}/skeleton/{bm.name}/bone", bm.vertices, bm.faces,
                               color=bm.color, flat_shading=False, cast_shadow=False,
                               receive_shadow=False)
             self._frames.append(frame)
+            self._arm_nodes.append(frame)
         ctrl = s.add_frame(f"{ROOT}/controller", show_axes=False)
         for name, v, f, color in self.drawing.controller_parts:
             part = name.replace("controller_", "")
@@ -175,19 +190,35 @@ class SceneView:
         s.add_icosphere(f"{ROOT}/controller/tip", radius=0.008, color=(230, 50, 30),
                         position=tuple(self.drawing.tip_local), cast_shadow=False)
         self._frames.append(ctrl)
+        self._arm_nodes.append(ctrl)
         data = sc.make_data()
         sc.set_posture(data, sc.rest_z)
-        s.add_icosphere(f"{ROOT}/eye", radius=0.012, color=(30, 150, 255),
-                        position=tuple(sc.eye(data)), cast_shadow=False)
-        with self.server.atomic():
-            self._build_canvas()
+        self._arm_nodes.append(s.add_icosphere(f"{ROOT}/eye", radius=0.012, color=(30, 150, 255),
+                                               position=tuple(sc.eye(data)), cast_shadow=False))
         tendons = self.drawing.muscle_tendons
         m = sc.model
         self._max_segments = int(sum(2 * m.tendon_num[t] for t in tendons))
         pose = self.drawing.pose(sc.P @ sc.rest_z)
         pts, cols = self._segments(pose, np.tile(np.array(MUSCLE_IDLE, np.uint8), (32, 1)))
         self.muscles = s.add_line_segments(f"{ROOT}/muscles", pts, cols, thickness=0.0045)
+        self._arm_nodes.append(self.muscles)
         self.pose(pose, None)
+
+    def set_body(self, drawing: ArmDrawing) -> None:
+        """Draw another person's arm (its drawing: ``get_drawing`` of their scene), at rest.
+        The nodes keep their names; a left arm's bodies are myo-sim's ``*_l`` bodies."""
+        if drawing is self.drawing:
+            return
+        with self.server.atomic():
+            for node in reversed(self._arm_nodes):
+                node.remove()
+            self.drawing = drawing
+            self._build_arm()
+
+    def rest_pose(self) -> Pose:
+        """The drawn body's rest posture."""
+        sc = self.drawing.scene
+        return self.drawing.pose(sc.P @ sc.rest_z)
 
     def set_design(self, scene: Scene, design: Design) -> None:
         """Redraw the canvas, its grid, constraints and buttons for another design (its
@@ -344,7 +375,7 @@ class SceneView:
                 if show:
                     cc = cells[cell]
                     if cc.effort_mean is None:
-                        tile.color, label.text = (110, 110, 110), "fail"
+                        tile.color, label.text = UNREACHABLE_COLOR, "out of reach"
                     else:
                         x = (cc.effort_mean - lo) / (hi - lo) if hi > lo else 0.5
                         tile.color = tuple(int(v) for v in colormap(x))

@@ -1,5 +1,11 @@
 """The Compare tab: saved layouts of the session's design over paired trials, and the report.
 
+The layouts compared are the saved layouts of the session's task (its canvas, buttons,
+sequences and constraints: ``Design.task_hash``, whoever they were saved with), run on
+the session's design with its people: a design with several people is compared over its
+population (every person on the same seeds, ``compare_layouts``) under the People
+folder's objective, and the table names each layout's worst-off person.
+
 Friedman over all layouts, Wilcoxon per pair (Holm-corrected), a table and a box plot
 of F per trial. The comparison runs as a 'compare' job on the design (progress in the
 Jobs tab); the latest finished one is shown again after a restart. "Make report" runs a
@@ -33,6 +39,7 @@ class CompareTab(Tab):
         self.boxes: dict[str, object] = {}      # saved layout name -> its checkbox
         self.shown: int | None = None           # the comparison job on screen
         self.report: Job | None = None          # the last finished report job
+        self._tasks: dict[str, str | None] = {}  # design hash -> its task_hash
 
     # -- GUI -------------------------------------------------------------------------------
     def build(self, gui) -> None:
@@ -72,7 +79,7 @@ class CompareTab(Tab):
         gui = app.server.gui
         with app.lock:
             design = app.state.design
-            layouts = app.store.list_layouts(design.hash)
+            layouts = [d for d in app.store.list_layouts() if self._task_of(d) == design.task_hash]
             names = {d.name for d in layouts}
             for name in list(self.boxes):
                 if name not in names:
@@ -82,9 +89,20 @@ class CompareTab(Tab):
                     with self.gui_layouts:
                         self.boxes[d.name] = gui.add_checkbox(
                             f"{d.name} ({','.join(map(str, d.layout))})", False)
+            n = len(design.people)
+            who = (f" for its {n} people (objective {app.state.objective})" if n > 1 else "")
             self.gui_intro.content = (
-                f"Tick two or more saved layouts of design **{design.name}** and compare them "
-                "over paired trials: Friedman over all, Wilcoxon per pair (Holm).")
+                f"Tick two or more saved layouts of design **{design.name}** and compare them"
+                f"{who} over paired trials: Friedman over all, Wilcoxon per pair (Holm).")
+
+    def _task_of(self, saved) -> str | None:
+        """The task_hash of a saved layout's design (None if the store cannot read it)."""
+        if saved.design not in self._tasks:
+            try:
+                self._tasks[saved.design] = self.app.store.get_design(saved.design).design().task_hash
+            except StudioError:
+                self._tasks[saved.design] = None
+        return self._tasks[saved.design]
 
     # -- comparing -------------------------------------------------------------------------
     def start_compare(self, names: list[str] | None = None, trials: int | None = None) -> int | None:
@@ -101,9 +119,11 @@ class CompareTab(Tab):
         if len(saved) < 2:
             self.gui_result.content = "**Pick at least two saved layouts to compare.**"
             return None
-        if len({d.design for d in saved}) > 1:
+        with app.lock:
+            design, objective = app.state.design, app.state.objective
+        if any(self._task_of(d) != design.task_hash for d in saved):
             self.gui_result.content = ("**The layouts are on different designs**; compare "
-                                       "layouts of one design.")
+                                       f"layouts of the session's design '{design.name}'.")
             return None
         layouts = [list(d.layout) for d in saved]
         if len({tuple(x) for x in layouts}) < len(layouts):
@@ -111,9 +131,9 @@ class CompareTab(Tab):
                                        "distinct layouts.")
             return None
         try:
-            design = app.store.get_design(saved[0].design).design()
             config = {"layouts": layouts, "names": [d.name for d in saved], "user": "planner",
-                      "trials": trials, "seed": 0, **design_config(design)}
+                      "trials": trials, "seed": 0, "objective": objective,
+                      **design_config(design)}
             job_id = app.job_manager.start("compare", config)
         except StudioError as exc:
             self.gui_result.content = f"**Could not compare:** {exc}"
@@ -136,12 +156,21 @@ class CompareTab(Tab):
         layouts = res.get("layouts", [])
         names = res.get("names") or [",".join(map(str, x["layout"])) for x in layouts]
         lines = [f"**Comparison (job {job.id})**: {res.get('trials')} paired trials, "
-                 f"{res.get('user')} user, design {config_design_name(job.config)}; lower F is better", "",
-                 "| Layout | Cells | Mean F | SD | Success |", "|---|---|---|---|---|"]
+                 f"{res.get('user')} user, design {config_design_name(job.config)}; lower F is better"]
+        people = "objective" in res            # compared over the design's people
+        if people:
+            who = ", ".join(res.get("sample", {}).get("people", []))
+            lines.append(f"over its people ({who}); F is the population's, objective "
+                         f"**{res['objective']}**")
+        lines += ["", "| Layout | Cells | Mean F | SD | Success |" + (" Worst-off |" if people else ""),
+                  "|---|---|---|---|---|" + ("---|" if people else "")]
         for n, x in zip(names, layouts):
             e = x["effort"]
+            worst = x.get("population", {})
             lines.append(f"| {n} | {','.join(map(str, x['layout']))} | {e['mean']:.3f} | "
-                         f"{e['std']:.3f} | {x['success_rate']:.0%} |")
+                         f"{e['std']:.3f} | {x['success_rate']:.0%} |"
+                         + (f" {worst.get('worst_person')} ({worst.get('worst', 0):.3f}) |"
+                            if people else ""))
         f = res.get("friedman", {})
         lines.append("")
         if f.get("chi2") is None:
@@ -175,6 +204,7 @@ class CompareTab(Tab):
             config = {"layouts": cfg["layouts"], "names": cfg.get("names"),
                       "user": cfg.get("user", "planner"), "trials": int(cfg.get("trials", 10)),
                       "seed": int(cfg.get("seed", 0)), "costmap_trials": int(costmap_trials),
+                      "objective": cfg.get("objective", "mean"),
                       **design_config(config_design(cfg))}
             report_id = app.job_manager.start("report", config)
         except (StudioError, KeyError) as exc:

@@ -3,7 +3,8 @@
 Jobs run in their own processes (``studio.app.jobs.JobManager``) and write their rows in
 the store; a poller thread reaps finished processes and redraws one folder per job (the
 newest ``JOB_ROWS``) from those rows, so a reload or a restart shows every job again.
-A new job optimizes the session's design (its config carries the design). The methods
+A new job optimizes the session's design (its config carries the design) and, for a
+design with people, the population figure under the People folder's objective. The methods
 offered follow the design (``jobs.job_methods``): what can only fail (exhaustive search
 over more layouts than it may enumerate) is not offered. A job's best layout loads on
 the job's design.
@@ -68,22 +69,26 @@ class JobsTab(Tab):
         self.gui_method.options = methods
         self.gui_method.value = current if current in methods else methods[0]
         self.gui_design.content = (f"Optimizes design **{design.name}** ({design.n_buttons} "
-                                   "buttons) with the planner user, seed 0.")
+                                   "buttons) with the planner user, seed 0"
+                                   + population_line(design, self.app.state.objective) + ".")
 
     def ready(self) -> None:
         self.refresh()
 
     # -- starting --------------------------------------------------------------------------
     def start_job(self, method: str | None = None, budget: int | None = None,
-                  trials: int = 1, design: Design | None = None) -> int | None:
+                  trials: int = 1, design: Design | None = None,
+                  objective: str | None = None) -> int | None:
         """Start an optimization job on ``design`` (default: the session's) with the planner
-        user, seed 0; None (and a message) if refused."""
+        user, seed 0, minimizing the population figure under ``objective`` (default: the
+        People folder's); None (and a message) if refused."""
         method = method or self.gui_method.value
         design = design or self.app.state.design
+        objective = objective or self.app.state.objective
         if budget is None:
             budget = int(self.gui_budget.value) or None
         config = {"method": method, "user": "planner", "budget": budget, "trials": trials,
-                  "seed": 0, **design_config(design)}
+                  "seed": 0, "objective": objective, **design_config(design)}
         try:
             job_id = self.app.job_manager.start("optimize", config)
         except StudioError as exc:
@@ -214,6 +219,15 @@ class JobsTab(Tab):
         self.app.tabs.sessions.refresh_layouts()
 
 
+def population_line(design: Design, objective: str) -> str:
+    """', for its 3 people (objective worst: the worst-off person's F)', or '' for one."""
+    n = len(design.people)
+    if n == 1 and design.people[0].is_default_body:
+        return ""
+    what = "the worst-off person's F" if objective == "worst" else "share-weighted mean F"
+    return f", for its {n} {'people' if n > 1 else 'person'} (objective {objective}: {what})"
+
+
 def job_title(job: Job) -> str:
     what = job.config.get("method", job.kind) if job.kind == "optimize" else job.kind
     return f"#{job.id} {what} · {job.status}"
@@ -223,7 +237,8 @@ def job_markdown(job: Job) -> str:
     parts = [f"**{job.status}** · {100 * job.progress:.0f}% · {elapsed_s(job):.1f} s"]
     cfg = job.config
     if job.kind == "optimize":
-        parts.append(f"design {config_design_name(cfg)}, budget {cfg.get('budget') or 'default'}")
+        parts.append(f"design {config_design_name(cfg)}, budget {cfg.get('budget') or 'default'}"
+                     + (f", objective {cfg['objective']}" if "objective" in cfg else ""))
     else:
         parts.append(f"design {config_design_name(cfg)}, {len(cfg.get('layouts', []))} layouts, "
                      f"{cfg.get('trials')} trials")

@@ -16,15 +16,17 @@ import viser
 from studio.app.designform import Draft
 from studio.app.editing import DropRefused, cell_at, layout_for_design, move_button
 from studio.app.replay import legend_css
-from studio.app.service import Result, compute
+from studio.app.service import PeopleResult, Result, compute_people
 from studio.app.state import Candidate
 from studio.app.tabs.base import Tab
+from studio.app.tabs.people import PeopleFolder
 from studio.app.view import VIEWS
 from studio.design.design import MAX_BUTTONS, Design
 from studio.design.geometry import Layout
 from studio.design.space import LayoutSpace
 from studio.errors import StudioError
 from studio.evaluate.evaluation import costmap, costmap_task
+from studio.evaluate.population import body_of
 from studio.evaluate.store import Job
 
 NO_CANDIDATES = "(none yet)"
@@ -67,6 +69,8 @@ class LayoutTab(Tab):
             self.gui_undo = gui.add_button("Undo", icon=viser.Icon.ARROW_BACK_UP, disabled=True)
             self.gui_undo.on_click(lambda ev: self.undo())
             self.gui_message = gui.add_markdown("")
+        self.people = PeopleFolder(self)
+        self.people.build(gui)
         with gui.add_folder("Effort"):
             self.gui_effort = gui.add_markdown("Effort: waiting for the scene...")
         with gui.add_folder("Cost map"):
@@ -184,11 +188,13 @@ class LayoutTab(Tab):
             if not same:
                 if push:
                     st.history.push(st.design, st.layout.cells)
+                self.people.follow_design(st.design, design)
                 st.design, st.layout = design, layout
-                if st.costmap_design != design.hash:
+                if st.costmap_design != design.task_hash:
                     st.costmap, st.costmap_error = None, ""
                 app.show_design()
                 self.redraw_pickers()
+                self.people.redraw()
             if not from_form:
                 app.tabs.design.redraw_form()
             app.tabs.design.redraw_summary()
@@ -250,6 +256,7 @@ class LayoutTab(Tab):
 
     # -- evaluation ------------------------------------------------------------------------
     def request_evaluation(self) -> None:
+        """Every person's F on the layout (one planner trial each, in the evaluation worker)."""
         app = self.app
         with app.lock:
             st = app.state
@@ -258,13 +265,15 @@ class LayoutTab(Tab):
             self.gui_effort.content = (f"Evaluating layout {','.join(map(str, st.layout.cells))}..."
                                        + (f"\n\nprevious: F = {st.evaluation.mean:.3f}"
                                           if st.evaluation is not None else ""))
+            self.people.redraw_population()
 
         def job():
-            return compute(design, key[1], key[2], "planner", scene=app.scenes.of(design))
+            return compute_people(design, key[1], key[2],
+                                  scene_of=lambda person: app.scenes.of(design, person))
 
         app.eval_worker.submit(job, self._evaluation_done)
 
-    def _evaluation_done(self, out) -> None:
+    def _evaluation_done(self, out: PeopleResult | Exception) -> None:
         app = self.app
         with app.lock:
             st = app.state
@@ -275,35 +284,57 @@ class LayoutTab(Tab):
                 return
             if out.key != st.key:
                 return             # a newer request is on its way
-            self.gui_effort.content = effort_markdown(out)
             st.evaluating = False
-            st.evaluation, st.evaluation_key, st.evaluation_error = out.evaluation, out.key, ""
+            st.population, st.results = out.population, out.results
+            st.evaluation_key, st.evaluation_error = out.key, ""
+            self.show_person()
+
+    def show_person(self) -> None:
+        """The selected person's F, replay and cost map (under the lock)."""
+        app, st = self.app, self.app.state
+        self.people.redraw_population()
+        if st.evaluation_key == st.key and st.results:
+            out = st.results[min(st.person, len(st.results) - 1)]
+            who = st.selected.name if len(st.design.people) > 1 else None
+            self.gui_effort.content = effort_markdown(out, who)
+            st.evaluation = out.evaluation
             if st.replay_user == "planner":
                 app.tabs.replay.set_replay(out.replay)
             else:
                 app.tabs.replay.request_replay(st.replay_user)
+        if st.show_costmap and not self._costmap_shown():
+            self._start_costmap()
+        else:
+            self.redraw_costmap()
 
     # -- cost map --------------------------------------------------------------------------
     def _on_costmap_toggle(self, ev) -> None:
         app = self.app
         with app.lock:
             app.state.show_costmap = bool(ev.target.value)
-            if app.state.show_costmap and app.state.costmap is None:
+            if app.state.show_costmap and not self._costmap_shown():
                 self._start_costmap()
                 return
             self.redraw_costmap()
 
+    def _costmap_shown(self) -> bool:
+        """Whether the cost map in the state is the design's for the selected person."""
+        st = self.app.state
+        return st.costmap is not None and st.costmap_design == st.design.task_hash \
+            and st.costmap_body == body_of(st.selected)
+
     def _start_costmap(self) -> None:
-        """Compute the cost map of the current design (call under the lock)."""
+        """Compute the selected person's cost map of the current design (under the lock)."""
         app = self.app
-        design, seed = app.state.design, app.state.seed
+        design, seed, person = app.state.design, app.state.seed, app.state.selected
         self.gui_costmap_legend.content = (f"<small>Computing the cost map ({design.n_cells} "
-                                           "cells)...</small>")
+                                           f"cells) for {person.name}...</small>")
         self.redraw_costmap()
 
         def job():
-            return design.hash, costmap("planner", trials=1, seed=seed, design=design,
-                                        scene=app.scenes.of_costmap(design))
+            return design.task_hash, body_of(person), costmap(
+                "planner", trials=1, seed=seed, design=design, person=person,
+                scene=app.scenes.of_costmap(design, person))
 
         app.costmap_worker.submit(job, self._costmap_done)
 
@@ -314,26 +345,31 @@ class LayoutTab(Tab):
                 st.costmap_error = str(out)
                 self.gui_costmap_legend.content = f"<small>Cost map failed: {out}</small>"
                 return
-            design_hash, cells = out
-            if design_hash != st.design.hash:
-                return                 # the design changed meanwhile; its own map is on its way
-            st.costmap, st.costmap_design = cells, design_hash
+            design_hash, body, cells = out
+            if design_hash != st.design.task_hash or body != body_of(st.selected):
+                return                 # the design or person changed; their map is on its way
+            st.costmap, st.costmap_design, st.costmap_body = cells, design_hash, body
             self.redraw_costmap()
 
     def redraw_costmap(self) -> None:
         st, view = self.app.state, self.app.view
         if view is None:
             return
-        cells = st.costmap if st.costmap_design == st.design.hash else None
+        cells = st.costmap if self._costmap_shown() else None
         rng = view.set_costmap(cells, st.show_costmap)
-        if st.show_costmap and rng is not None:
+        if st.show_costmap and cells is not None:
             size = costmap_task(st.design).button_sizes[0]
-            self.gui_costmap_legend.content = (
-                f"<div style='font-size:0.8em'>F of one press from rest of a {size:.2f} m "
-                f"button (planner, 1 trial)"
+            out = [c.cell for c in cells if c.effort_mean is None]
+            who = f" for {st.selected.name}" if len(st.design.people) > 1 else ""
+            reach = (f"<div>out of reach{who} (dark): {', '.join(map(str, out))}</div>"
+                     if out else "")
+            scale = "" if rng is None else (
                 f"<div style='height:10px;background:{legend_css()}'></div>"
                 f"<div style='display:flex;justify-content:space-between'><span>{rng[0]:.2f}"
-                f"</span><span>{rng[1]:.2f}</span></div></div>")
+                f"</span><span>{rng[1]:.2f}</span></div>")
+            self.gui_costmap_legend.content = (
+                f"<div style='font-size:0.8em'>F of one press from rest of a {size:.2f} m "
+                f"button{who} (planner, 1 trial){scale}{reach}</div>")
         elif not st.show_costmap:
             self.gui_costmap_legend.content = ""
 
@@ -366,7 +402,8 @@ class LayoutTab(Tab):
         return True
 
 
-def effort_markdown(out: Result) -> str:
+def effort_markdown(out: Result, person: str | None = None) -> str:
+    """The editor's F (``person``: whose, when the design has several people)."""
     ev = out.evaluation
     rows = "\n".join(f"| {b.name} | {b.cell} | {b.mean:.3f} | "
                      + (f"{b.time_s:.2f} s |" if b.time_s is not None else "- |")
@@ -375,6 +412,7 @@ def effort_markdown(out: Result) -> str:
         f"**not every button was pressed** ({ev.press_rate:.0%} of presses)"
     rest = f" · rests {ev.rest_effort:.3f}" if ev.rest_effort else ""
     return (f"### F = {ev.mean:.3f}\n"
+            + (f"**{person}** · " if person else "") +
             f"layout {','.join(map(str, ev.layout))} · {ev.user} user · 1 trial · seed {ev.seed} · "
             f"{ok} · {ev.completion_time_s:.2f} s{rest} (computed in {out.wall_s * 1e3:.0f} ms)"
             f"\n\n| Button | Cell | F_i | time |\n|---|---|---|---|\n{rows}")

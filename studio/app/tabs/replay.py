@@ -1,5 +1,6 @@
 """The Replay tab: the chosen simulated user on the current layout, played back in 3D.
 
+The replay is the selected person's (the People folder of the Layout tab), on their arm.
 The replay of the planner comes with every evaluation of the Layout tab; another user
 (the RL policy) is simulated on request by the side worker. A player thread advances
 the playhead at ``PLAYER_HZ``; the arm, the muscle colours, the buttons' colours
@@ -109,6 +110,8 @@ class ReplayTab(Tab):
         if app.view is None or st.replay is None:
             return
         rp = st.replay
+        if rp.body and rp.body != app.drawing.scene.body_hash:
+            return                 # another person's arm is drawn; theirs is on its way
         pose = app.drawing.pose(rp.qpos[st.frame])
         app.view.pose(pose, rp.muscle_colors(st.frame, st.colour_by))
         app.view.set_button_states(self.button_states())
@@ -250,18 +253,20 @@ class ReplayTab(Tab):
         """A rollout of ``user`` (not the planner) on the current layout, for the replay."""
         app = self.app
         with app.lock:
-            key, design = app.state.key, app.state.design
+            key, design, person = app.state.key, app.state.design, app.state.selected
             self.gui_summary.content = f"Simulating the {user} user..."
 
         def job():
-            return compute(design, key[1], key[2], user, scene=app.scenes.of(design))
+            return compute(design, key[1], key[2], user, scene=app.scenes.of(design, person),
+                           person=person)
 
         def done(out):
             with app.lock:
                 if isinstance(out, Exception):
                     self.gui_summary.content = f"**The {user} user is not available:** {out}"
                     return
-                if out.key == app.state.key and app.state.replay_user == user:
+                if out.key == app.state.key and app.state.replay_user == user \
+                        and app.state.selected == person:
                     self.set_replay(out.replay)
 
         app.side_worker.submit(job, done)
