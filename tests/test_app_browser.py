@@ -586,3 +586,45 @@ def test_a_malformed_edit_shows_its_one_line_inline_and_keeps_the_design(studio)
         assert app.state.design == before and app.state.evaluation.design == before.ident()
         app.tabs.design.open_design(THREE, "method-three")          # put the form back
         page.get_by_text(line).wait_for(state="detached", timeout=30_000)
+
+
+def test_the_people_controls_render_and_choosing_a_person_changes_the_view(browser, fresh,
+                                                                          request):
+    """The People folder (issue 10): three people's F beside the population figure, the
+    worst-off person marked; choosing a person shows their F and draws their arm."""
+    from studio.design.design import load_design
+
+    app = fresh
+    design = load_design(Path(__file__).resolve().parents[1] / "docs" / "designs"
+                         / "three-people.toml")
+    app.tabs.design.open_design(design, "three-people.toml")
+    assert app.wait_idle(120)
+    s = Studio(browser, app)
+    try:
+        with screenshot_on_failure(s.page, request.node.name):
+            page, st = s.page, app.state
+            pop = st.population
+            page.get_by_text(f"Population F = {pop.mean:.3f}", exact=False).wait_for(
+                timeout=30_000)
+            assert page.get_by_label("Person", exact=True).input_value() == \
+                "1: 5th-percentile woman, left-handed"
+            assert page.get_by_label("Objective", exact=True).input_value() == "mean"
+            page.get_by_role("button", name="Add person").wait_for(timeout=30_000)
+            page.get_by_text("(worst-off)").wait_for(timeout=30_000)
+            assert s.effort() == f"F = {pop.people[0].evaluation.mean:.3f}"
+            assert app.drawing.scene.body.arm == "left"
+            s.select("Person", "3: 95th-percentile man")
+            wait_for(lambda: st.person == 2, 30, "the choice")
+            want = f"F = {pop.people[2].evaluation.mean:.3f}"
+            wait_for(lambda: s.effort() == want, 30, "the person's F")
+            assert app.wait_idle(120) and app.drawing.scene.body.arm == "right"
+            page.get_by_text("right arm, male 95th percentile", exact=False).wait_for(
+                timeout=30_000)
+            s.select("Objective", "worst")
+            page.get_by_text(f"Population F = {pop.worst.evaluation.mean:.3f}",
+                             exact=False).wait_for(timeout=30_000)
+            page.wait_for_timeout(500)
+            assert s.errors() == [], s.errors()
+    finally:
+        s.close()
+        app.tabs.layout.people.set_objective("mean")

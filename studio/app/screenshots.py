@@ -14,6 +14,10 @@ walkthrough and writes PNGs to ``static/screenshots/``:
 8. ``design.png``    the Design tab on the 4 x 8 settings panel
                      (``docs/designs/settings-panel.toml``): its form and check, the
                      canvas with the forbidden cells shaded and the pinned button locked
+9. ``people.png``    the People folder on ``docs/designs/three-people.toml``: each
+                     person's F beside the population figure, the worst-off person in
+                     red, the left-handed woman's arm drawn (``--only people`` takes
+                     just this one)
 """
 
 from __future__ import annotations
@@ -33,6 +37,7 @@ VIEWPORT = {"width": 1400, "height": 900}
 ROOT = Path(__file__).resolve().parents[2]
 OUT = ROOT / "static" / "screenshots"
 PANEL = ROOT / "docs" / "designs" / "settings-panel.toml"
+THREE_PEOPLE = ROOT / "docs" / "designs" / "three-people.toml"
 
 
 def _free_port() -> int:
@@ -60,6 +65,56 @@ def _shrink(path: Path) -> None:
     small.save(path, optimize=True)
 
 
+def _open_page(app, browser):
+    """A page on the studio once its F is shown, and its viser client (camera reported)."""
+    known = set(app.server.get_clients())
+    page = browser.new_page(viewport=VIEWPORT)
+    page.goto(app.url)
+    page.locator("h3", has_text="F = ").wait_for(timeout=90_000)
+    client = _wait(lambda: next((c for i, c in app.server.get_clients().items()
+                                 if i not in known), None), 30, "the client")
+    _wait(lambda: client.camera.image_width == VIEWPORT["width"], 30, "the camera")
+    # Close viser's software-rendering notice so it does not cover the scene.
+    for b in page.locator(".mantine-Notification-root button").all():
+        b.click()
+    return page, client
+
+
+def _shot(page, path: Path, settle: float = 1.5) -> Path:
+    page.mouse.move(5, VIEWPORT["height"] - 5)     # no hover tooltips
+    time.sleep(settle)
+    page.screenshot(path=str(path))
+    _shrink(path)
+    print(f"wrote {path}", file=sys.stderr)
+    return path
+
+
+def take_people(out: Path = OUT) -> list[Path]:
+    """9. The People folder on the three people's design, the left-handed woman chosen."""
+    from playwright.sync_api import sync_playwright
+
+    from studio.app.server import StudioApp
+    from studio.design.design import load_design
+
+    out.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory() as tmp:
+        app = StudioApp(port=_free_port(), sessions_dir=tmp,
+                        design=load_design(THREE_PEOPLE), design_source=THREE_PEOPLE.name)
+        try:
+            app.scene_ready.wait(120)
+            app.wait_idle(120)
+            with sync_playwright() as p:
+                browser = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+                page, client = _open_page(app, browser)
+                app.set_view(client, "Front")          # both shoulders in view
+                page.get_by_text("Population F =", exact=False).wait_for(timeout=30_000)
+                path = _shot(page, out / "people.png", 2.5)
+                browser.close()
+        finally:
+            app.stop()
+    return [path]
+
+
 def take(out: Path = OUT, job_budget: int = 30) -> list[Path]:
     from playwright.sync_api import sync_playwright
 
@@ -76,25 +131,10 @@ def take(out: Path = OUT, job_budget: int = 30) -> list[Path]:
             app.wait_idle(60)
             with sync_playwright() as p:
                 browser = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
-                known = set(app.server.get_clients())
-                page = browser.new_page(viewport=VIEWPORT)
-                page.goto(app.url)
-                page.locator("h3", has_text="F = ").wait_for(timeout=90_000)
-                client = _wait(lambda: next((c for i, c in app.server.get_clients().items()
-                                             if i not in known), None), 30, "the client")
-                _wait(lambda: client.camera.image_width == VIEWPORT["width"], 30, "the camera")
-                # Close viser's software-rendering notice so it does not cover the scene.
-                for b in page.locator(".mantine-Notification-root button").all():
-                    b.click()
+                page, client = _open_page(app, browser)
 
                 def shot(name: str, settle: float = 1.5) -> None:
-                    page.mouse.move(5, VIEWPORT["height"] - 5)     # no hover tooltips
-                    time.sleep(settle)
-                    path = out / name
-                    page.screenshot(path=str(path))
-                    _shrink(path)
-                    written.append(path)
-                    print(f"wrote {path}", file=sys.stderr)
+                    written.append(_shot(page, out / name, settle))
 
                 def screen(world):
                     box = page.locator("canvas").first.bounding_box()
@@ -195,8 +235,13 @@ def main(argv: list[str] | None = None) -> int:
                                 description="write the studio's README screenshots")
     p.add_argument("--out", default=str(OUT))
     p.add_argument("--job-budget", type=int, default=30)
+    p.add_argument("--only", choices=("people",), help="take just this screenshot")
     args = p.parse_args(argv)
+    if args.only == "people":
+        take_people(Path(args.out))
+        return 0
     take(Path(args.out), args.job_budget)
+    take_people(Path(args.out))
     return 0
 
 

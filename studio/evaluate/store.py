@@ -104,14 +104,6 @@ def _transaction(con: sqlite3.Connection) -> Iterator[sqlite3.Connection]:
         raise
 
 
-def _layout_cells(layout: Layout | Sequence[int] | str) -> tuple[int, ...]:
-    if isinstance(layout, Layout):
-        return layout.cells
-    if isinstance(layout, str):
-        return Layout.parse(layout).cells
-    return Layout.of(layout).cells
-
-
 def _layout_text(cells: Iterable[int]) -> str:
     return ",".join(str(int(c)) for c in cells)
 
@@ -510,7 +502,9 @@ class Store:
         if best_effort is not None:
             sets["best_effort"] = float(best_effort)
         if best_layout is not None:
-            sets["best_layout"] = _layout_text(_layout_cells(best_layout))
+            # On the job's design, whose grid need not be the method's: cells as given.
+            cells = best_layout.cells if isinstance(best_layout, Layout) else best_layout
+            sets["best_layout"] = _layout_text(cells)
         if result is not None:
             sets["result"] = _dumps("result", result)
         if error is not None:
