@@ -5,9 +5,10 @@ and ``browser_fixes`` import viser):
 
 - ``server``: ``StudioApp`` (shared state, lock, store, workers, scene) and ``serve()``.
 - ``tabs/``: one module per tab of the page: ``layout``, ``design``, ``replay``, ``jobs``,
-  ``compare``, ``sessions`` (``tabs/__init__.py``: how to add a tab).
-- ``view``: the viser scene (arm, the design's canvas with numbered cells, forbidden
-  cells shaded, buttons with names and sizes, muscles).
+  ``compare``, ``sessions`` (``tabs/__init__.py``: how to add a tab); ``tabs/people``:
+  the Layout tab's People folder.
+- ``view``: the viser scene (the selected person's arm, the design's canvas with
+  numbered cells, forbidden cells shaded, buttons with names and sizes, muscles).
 - ``figures``: the plotly figures (heatmap, C_eff(t), box plot).
 
 The core the tabs draw on (pure Python or numpy/MuJoCo, testable without a browser):
@@ -19,7 +20,10 @@ The core the tabs draw on (pure Python or numpy/MuJoCo, testable without a brows
 - ``editing``: layout edits (move, refuse by the design's constraints, snap, undo).
 - ``arm``: what to draw from the MuJoCo scene (bone meshes per body, tendon paths).
 - ``replay``: a rollout turned into frames and muscle colours.
-- ``service``: the evaluation worker (layout change -> F, F_i and a replayable rollout).
+- ``people``: the design's people chosen, added and removed (validated by the design's
+  reader), and the population's F as markdown.
+- ``service``: the evaluation worker (layout change -> every person's F, F_i and a
+  replayable rollout).
 - ``jobs``: optimization, comparison and report jobs in spawned processes, kept in the
   store, each on its design.
 - ``sessions``: layout export/import as JSON in metres, with the design (format version 2).

@@ -1,6 +1,7 @@
 """The tabs of the studio's page, one module each, over the shared ``StudioApp``.
 
-- ``layout``:   move buttons, F and each F_i, cost map, candidates from jobs
+- ``layout``:   move buttons, F and each F_i, the people (``people``: its People
+                folder), cost map, candidates from jobs
 - ``design``:   edit the design (canvas, buttons, task, constraints), open and save files
 - ``replay``:   the simulated user on the current layout in 3D, heatmap and C_eff(t)
 - ``jobs``:     optimization jobs (and the comparisons' progress)
