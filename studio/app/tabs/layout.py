@@ -1,4 +1,4 @@
-"""The Layout tab: move buttons (drag or cell picker), see F and each F_i, cost map, candidates.
+"""The Layout tab: move buttons (drag or cell picker), see F and each F_i, people, cost map, candidates.
 
 The tab works on the session's design (the Design tab edits it, and opens others). Every
 layout change (a drag, a picker, undo, a design change, a loaded saved layout or job
@@ -7,6 +7,8 @@ pickers and the scene follow, and the evaluation worker is asked for the new lay
 effort (one planner trial of the design's task, ``service.compute``), whose result also
 feeds the Replay tab. A drop the design's constraints do not allow is refused with the
 constraint's line (``LayoutSpace.why_infeasible``); a pinned button's picker is locked.
+Every person of the design is evaluated (``service.compute_people``); the People folder
+(``tabs/people.py``) chooses whose F, replay, arm and cost map are shown.
 """
 
 from __future__ import annotations
