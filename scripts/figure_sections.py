@@ -277,3 +277,337 @@ def render_cluster(d: dict) -> dict[str, str]:
 
 register(Section("cluster", "executor costs measured here, projected to 8-512 CPUs; "
                  "exhaustive search local vs Ray", run_cluster, render_cluster))
+
+
+# -- people: bodies, the mirror, a population's worst-off person --------------------------------
+
+def run_bodies(r: Runner) -> dict:
+    code = ("import runpy, sys; sys.argv = ['bodies.py', '--json', '--trials', '1']; "
+            "runpy.run_path('scripts/bodies.py', run_name='__main__')")
+    return r.python(code)
+
+
+def render_bodies(d: dict) -> dict[str, str]:
+    rows = ["| person | arm | shoulder-grip length L | scale s = L / L_model | cell centres "
+            "out of reach (by how much) | cells the planner fails to press |",
+            "| --- | --- | --- | --- | --- | --- |"]
+    for p in d["people"]:
+        far = ", ".join(f"{c} ({m * 1000:.0f} mm)"
+                        for c, m in p["centre_out_of_reach"].items()) or "none"
+        fails = ", ".join(map(str, p["not_pressed"])) or "none"
+        length = f"{p['L_m'] * 1000:.1f} mm" if p["L_m"] else "the model's own"
+        rows.append(f"| {p['person']} | {p['arm']} | {length} | "
+                    f"{p['scale']:.4f} | {far} | {fails} |")
+    m = d["mirror"]
+    return {"table": "\n".join(rows),
+            "l_model": f"{d['L_model'] * 1000:.1f} mm",
+            "mirror": (f"largest relative difference of a cell's F {m['max_rel']:.1e} (mean "
+                       f"{m['mean_rel']:.1e}), Spearman's rho {m['spearman_rho']:.3f} over the "
+                       f"{m['cells']} cells")}
+
+
+register(Section("bodies", "L_model, each person's scale and reach, the left arm's mirror",
+                 run_bodies, render_bodies))
+
+
+THREE_PEOPLE = str(ROOT / "docs" / "designs" / "three-people.toml")
+
+
+def run_population(r: Runner) -> dict:
+    default = r.studio("optimize", "--method", "exhaustive", store="pop")
+    worst = r.studio("optimize", "--method", "bo", "--design", THREE_PEOPLE, "--objective",
+                     "worst", store="pop")
+    layouts = {"default": ",".join(map(str, default["best_layout"])),
+               "worst": ",".join(map(str, worst["best_layout"]))}
+    evals = {k: r.studio("evaluate", "--design", THREE_PEOPLE, "--layout", lay, "--trials", "10",
+                         "--objective", "worst", store="pop")
+             for k, lay in layouts.items()}
+    return {"default_optimum": default, "worst_run": worst, "layouts": layouts,
+            "evaluations": evals}
+
+
+def render_population(d: dict) -> dict[str, str]:
+    lay, ev = d["layouts"], d["evaluations"]
+    names = [p["name"] for p in ev["default"]["people"]]
+    rows = ["| layout | " + " | ".join(names) + " | worst-off |",
+            "| --- |" + " --- |" * (len(names) + 1)]
+    label = {"default": f"{lay['default']} (the default body's exhaustive optimum)",
+             "worst": f"{lay['worst']} (`optimize --method bo --objective worst`)"}
+    for k in ("default", "worst"):
+        people = ev[k]["people"]
+        cells = [f"{p['effort']['mean']:.2f} ± {p['effort']['std']:.2f}" for p in people]
+        rows.append(f"| {label[k]} | " + " | ".join(cells) + f" | {ev[k]['population']['worst_person']} "
+                    f"({ev[k]['population']['worst']:.2f}) |")
+    w0, w1 = ev["default"]["population"], ev["worst"]["population"]
+    who = w0["worst_person"]
+    on_new = next(p for p in ev["worst"]["people"] if p["name"] == who)["effort"]["mean"]
+    return {"table": "\n".join(rows),
+            "summary": (f"the worst-off person on the default body's optimum, {who}, has "
+                        f"F = {w0['worst']:.2f} there and {on_new:.2f} on the worst-objective "
+                        f"layout ({100 * (on_new / w0['worst'] - 1):+.0f} %); that layout's "
+                        f"worst-off person has F = {w1['worst']:.2f} (10 trials, seeds 0-9)"),
+            "runs": (f"exhaustive over the default body's {d['default_optimum']['feasible_layouts']:,} "
+                     f"layouts in {d['default_optimum']['wall_s']:.0f} s; BO over the three people "
+                     f"({d['worst_run']['evaluations']} evaluations, each 3 bodies x 1 trial) in "
+                     f"{d['worst_run']['wall_s']:.0f} s")}
+
+
+register(Section("population", "the default body's optimum against the three people's "
+                 "--objective worst optimum (docs/designs/three-people.toml)",
+                 run_population, render_population))
+
+
+# -- a designer's 4 x 8 panel: every method's gap to the exhaustive ground truth ----------------
+
+EDGES = str(ROOT / "docs" / "designs" / "settings-panel-edges.toml")
+GAP_METHODS = ("exhaustive", "rl", "bo", "heuristic", "random", "static")
+
+
+def run_design_gaps(r: Runner) -> dict:
+    check = r.studio("design", "check", EDGES)
+    # Exhaustive first; the others read its stored trials (common seeds: the same trials),
+    # so their wall times are not comparable and are not shown.
+    runs = {m: r.studio("optimize", "--method", m, "--design", EDGES, store="gaps")
+            for m in GAP_METHODS}
+    return {"check": check, "runs": runs}
+
+
+def render_design_gaps(d: dict) -> dict[str, str]:
+    runs = d["runs"]
+    opt = runs["exhaustive"]["best_effort"]
+    rows = ["| method | best layout (ok, cancel, menu, back) | best F | gap to the optimum | "
+            "evaluations (default budget) |", "| --- | --- | --- | --- | --- |"]
+    for m in GAP_METHODS:
+        x = runs[m]
+        gap = "0 (the optimum)" if m == "exhaustive" else f"{100 * (x['best_effort'] / opt - 1):.1f} %"
+        rows.append(f"| {m} | {','.join(map(str, x['best_layout']))} | {x['best_effort']:.3f} | "
+                    f"{gap} | {x['evaluations']:,} |")
+    ex = runs["exhaustive"]
+    return {"table": "\n".join(rows),
+            "exhaustive": (f"{ex['feasible_layouts']:,} feasible layouts, {ex['wall_s'] / 60:.1f} "
+                           "min on both cores")}
+
+
+register(Section("design_gaps", "every optimizer on docs/designs/settings-panel-edges.toml "
+                 "against its exhaustive optimum", run_design_gaps, render_design_gaps))
+
+
+# -- speed --------------------------------------------------------------------------------------
+
+def run_bench(r: Runner) -> dict:
+    return r.studio("bench")
+
+
+def render_bench(d: dict) -> dict[str, str]:
+    return {"table": bench_table(d)}
+
+
+def bench_table(b: dict) -> str:
+    def spread(s: dict, scale: float = 1.0, unit: str = "", digits: int = 1) -> str:
+        return (f"{s['median'] * scale:,.{digits}f}{unit} ({s['min'] * scale:,.{digits}f}-"
+                f"{s['max'] * scale:,.{digits}f})")
+
+    rows = ["| figure | value |", "| --- | --- |",
+            f"| raw physics of the scene | {spread(b['physics_steps_per_s'] if isinstance(b['physics_steps_per_s'], dict) else b['physics_steps_per_s_spread'], digits=0)} mj_step/s |",
+            f"| one three-button planner trial (8,9,10, {b['planner_trial_physics_steps']:,} "
+            f"physics steps) | {spread(b['planner_trial_s_spread'], 1e3, ' ms')} = "
+            f"**{b['planner_overhead_ratio']:.2f}x** raw stepping |"]
+    for p in b.get("planner_overhead_ratio_per_body", []):
+        rows.append(f"| planner overhead, {p['person']} ({p['arm']} arm, scale {p['scale']:.3f}) | "
+                    f"{p['planner_overhead_ratio']:.2f}x raw stepping (CPU time) |")
+    if "population_3_people" in b:
+        p = b["population_3_people"]
+        rows.append(f"| three people, one trial of 8,9,10 each | "
+                    f"{p['population_s']['median'] * 1e3:.0f} ms = **{p['ratio']:.2f}x** one "
+                    f"person's {p['one_person_s']['median'] * 1e3:.0f} ms |")
+    c = b.get("physics_steps_per_s_all_cores")
+    if c:
+        rows.append(f"| physics ceiling, one stepping process per core ({c['processes']}) | "
+                    f"{c['steps_per_s']:,.0f} mj_step/s = {c['steps_per_s'] / 25:,.0f} control "
+                    "steps/s |")
+    if "costmap_18_cells_s" in b:
+        rows.append(f"| cost map, 18 cells x 1 trial | {b['costmap_18_cells_s']:.2f} s |")
+    if "tree_layouts_per_s_one_core" in b:
+        rows.append(f"| prefix tree, three-button layouts per second on one core | "
+                    f"{b['tree_layouts_per_s_one_core']:.0f} |")
+    if "costmap_4x8_s" in b:
+        rows.append(f"| 4 x 8 panel: cost map, {b['costmap_4x8_cells']} cells x 1 trial | "
+                    f"{b['costmap_4x8_s']:.2f} s |")
+        rows.append(f"| 4 x 8 panel: exhaustive search, layouts per second on one core | "
+                    f"{b['exhaustive_4x8_layouts_per_s_one_core']:.1f} |")
+    skip = {"machine", "sections", "physics_steps_per_s", "physics_steps_per_s_spread",
+            "planner_trial_s", "planner_trial_s_spread", "planner_trial_physics_steps",
+            "planner_overhead_ratio", "planner_overhead_ratio_per_body",
+            "planner_overhead_ratio_worst_body", "population_3_people",
+            "physics_steps_per_s_all_cores", "costmap_18_cells_s", "costmap_success",
+            "tree_layouts_per_s_one_core", "costmap_4x8_s", "costmap_4x8_cells",
+            "exhaustive_4x8_layouts_per_s_one_core", "exhaustive_4x8_feasible_layouts"}
+    for k, v in b.items():
+        if k in skip:
+            continue
+        rows.append(f"| `{k}` | {_value(v)} |")
+    return "\n".join(rows)
+
+
+def _value(v) -> str:
+    if isinstance(v, dict) and "median" in v:
+        return f"{v['median']:.4g} ({v['min']:.4g}-{v['max']:.4g}, {v['repeats']} repeats)"
+    if isinstance(v, float):
+        return f"{v:.4g}"
+    if isinstance(v, dict):
+        return ", ".join(f"{k} {_value(x)}" for k, x in v.items() if not isinstance(x, (list, dict)))
+    return str(v)
+
+
+register(Section("bench", "python -m studio bench --json", run_bench, render_bench))
+
+
+# -- the optimizers on the method's designs -----------------------------------------------------
+
+THREE_METHODS = ("exhaustive", "rl", "bo", "random", "static")
+
+
+def _plot(r: Runner, runs: dict, png: str, optimum: float | None = None) -> None:
+    files = [r.file(f"{name}.json", json.dumps(x)) for name, x in runs.items()]
+    extra = ["--optimum", repr(optimum)] if optimum is not None else []
+    r.studio(*files, "--png", png, *extra, module="studio.optimize.plot", as_json=False)
+
+
+def run_optimize_three(r: Runner) -> dict:
+    runs = {m: r.studio("optimize", "--method", m) for m in THREE_METHODS}   # each on an empty store
+    _plot(r, runs, "static/optimizer_curves.png")
+    return {"runs": runs}
+
+
+def _first_within(history: list[float], optimum: float, gap: float = 0.02) -> int | None:
+    return next((i + 1 for i, b in enumerate(history) if b <= optimum * (1 + gap)), None)
+
+
+def render_optimize_three(d: dict) -> dict[str, str]:
+    runs = d["runs"]
+    opt = runs["exhaustive"]["best_effort"]
+    rows = ["| method | best layout | F | gap to optimum | evaluations | first within 2 % | wall |",
+            "| --- | --- | --- | --- | --- | --- | --- |"]
+    for m in THREE_METHODS:
+        x = runs[m]
+        first = _first_within(x["history"], opt)
+        gap = "0 (the optimum)" if m == "exhaustive" else f"{100 * (x['best_effort'] / opt - 1):.1f} %"
+        rows.append(f"| {m} | {','.join(map(str, x['best_layout']))} | {x['best_effort']:.3f} | "
+                    f"{gap} | {x['evaluations']:,} | "
+                    f"{'evaluation ' + format(first, ',') if first else 'not reached'} | "
+                    f"{x['wall_s']:.0f} s |")
+    ex = runs["exhaustive"]
+    return {"table": "\n".join(rows),
+            "optimum": f"{','.join(map(str, ex['best_layout']))} (F = {opt:.3f})",
+            "exhaustive": (f"{ex['evaluations']:,} layouts in {ex['wall_s']:.0f} s "
+                           f"({ex['evaluations'] / ex['wall_s']:.0f} layouts/s on both cores)")}
+
+
+register(Section("optimize_three", "every method on method-three at its default budget, "
+                 "each on an empty store; static/optimizer_curves.png",
+                 run_optimize_three, render_optimize_three))
+
+
+REPLAYS = (("rl", 12), ("bo", 3), ("random", 20))
+
+
+def run_optimize_replay(r: Runner) -> dict:
+    return {m: r.studio("--seeds", str(n), "--method", m, store="replay",
+                        module="studio.optimize.replay") for m, n in REPLAYS}
+
+
+def render_optimize_replay(d: dict) -> dict[str, str]:
+    rows = ["| method (method seeds) | after 265 evaluations: median gap (max), runs within 2 % | "
+            "at its default budget: runs within 2 %, median gap |", "| --- | --- | --- |"]
+    for m, n in REPLAYS:
+        x = d[m]
+        worst = max(run["gap_at"] for run in x["runs"])
+        ends = [run["evaluations"] for run in x["runs"]]
+        rows.append(f"| {m} ({n}) | {x['median_gap_at']:.1f} % ({worst:.1f} %), "
+                    f"{x['within_gap_at']} of {n} | {max(ends):,} evaluations: "
+                    f"{x['within_gap_end']} of {n}, {x['median_gap_end']:.1f} % |")
+    return {"table": "\n".join(rows),
+            "optimum": f"{','.join(map(str, d['rl']['optimum_layout']))} (F = {d['rl']['optimum']:.3f})"}
+
+
+register(Section("optimize_replay", "rl, bo and random rerun with other method seeds on the "
+                 "exhaustive table (trial seed 0)", run_optimize_replay, render_optimize_replay))
+
+
+FIVE_METHODS = ("heuristic", "random", "bo", "rl", "static")
+
+
+def run_optimize_five(r: Runner) -> dict:
+    runs = {}
+    for m in FIVE_METHODS:
+        budget = () if m == "static" else ("--budget", "265")
+        runs[m] = r.studio("optimize", "--method", m, "--buttons", "5", "--trials", "3", *budget)
+    best = min(x["best_effort"] for x in runs.values())
+    _plot(r, {m: runs[m] for m in FIVE_METHODS if m != "static"},
+          "static/optimizer_curves_five.png", optimum=best)
+    return {"runs": runs}
+
+
+def render_optimize_five(d: dict) -> dict[str, str]:
+    runs = d["runs"]
+    h = runs["heuristic"]["best_effort"]
+    rows = ["| method | best layout (buttons 1-5) | F | Σπ_iF_i | vs heuristic | evaluations | wall |",
+            "| --- | --- | --- | --- | --- | --- | --- |"]
+    for m in FIVE_METHODS:
+        x = runs[m]
+        vs = "" if m == "heuristic" else f"{100 * (x['best_effort'] / h - 1):+.1f} %"
+        w = x.get("weighted_effort")
+        rows.append(f"| {m} | {','.join(map(str, x['best_layout']))} | {x['best_effort']:.3f} | "
+                    f"{'' if w is None else format(w, '.3f')} | {vs} | {x['evaluations']:,} | "
+                    f"{x['wall_s']:.0f} s |")
+    return {"table": "\n".join(rows)}
+
+
+register(Section("optimize_five", "heuristic, random, bo and rl on method-five, 265 evaluations "
+                 "of 3 trials each; static/optimizer_curves_five.png",
+                 run_optimize_five, render_optimize_five))
+
+
+# -- the method's noisy setting: fresh trial seeds for every evaluation ---------------------------
+
+FRESH_SEEDS = (1, 2)
+
+
+def run_fresh_seeds(r: Runner) -> dict:
+    runs = {f"{m} seed {s}": r.studio("optimize", "--method", m, "--fresh-seeds", "--seed", str(s))
+            for m in ("bo", "rl") for s in FRESH_SEEDS}
+    layouts = []
+    for x in runs.values():
+        lay = ",".join(map(str, x["best_layout"]))
+        if lay not in layouts:
+            layouts.append(lay)
+    args = [a for lay in layouts for a in ("--layout", lay)]
+    if len(layouts) > 1:
+        held_out = r.studio("compare", *args, "--trials", "30", "--seed", "1000")
+    else:
+        held_out = r.studio("evaluate", *args, "--trials", "30", "--seed", "1000")
+    return {"runs": runs, "layouts": layouts, "held_out": held_out}
+
+
+def render_fresh_seeds(d: dict) -> dict[str, str]:
+    held = d["held_out"]
+    by_layout = {",".join(map(str, e["layout"])): e for e in held.get("layouts", [held])}
+    rows = ["| run | layout it reports | its F over its own draws | evaluations | held-out F "
+            "(30 trials, seeds 1000-1029) |", "| --- | --- | --- | --- | --- |"]
+    for name, x in d["runs"].items():
+        lay = ",".join(map(str, x["best_layout"]))
+        e = by_layout.get(lay)
+        ho = f"{e['effort']['mean']:.3f} ± {e['effort']['std']:.3f}" if e else ""
+        rows.append(f"| {name} | {lay} | {x['best_effort']:.3f} | {x['evaluations']:,} | {ho} |")
+    out = {"table": "\n".join(rows)}
+    f = held.get("friedman") or {}
+    if f.get("chi2") is not None:
+        out["friedman"] = (f"Friedman chi2({f['df']}) = {f['chi2']:.1f}, p = {f['p']:.2g} over "
+                           f"the {len(d['layouts'])} distinct layouts")
+    else:
+        out["friedman"] = f.get("note", "one layout: nothing to test")
+    return out
+
+
+register(Section("fresh_seeds", "bo and the UI agent with --fresh-seeds (the method's noisy "
+                 "setting), their layouts on held-out seeds", run_fresh_seeds, render_fresh_seeds))
