@@ -326,15 +326,22 @@ def test_the_cost_map_covers_the_designs_grid(app):
 
 
 def test_typing_a_canvas_width_keeps_only_the_last_few_scenes(app):
-    from studio.app.scenes import KEEP, cached_scenes
+    """Scenes and controllers made while typing are let go beyond KEEP (what other tests of
+    the same process built before is not the studio's to forget, so it is not counted)."""
+    import studio.users
+    from studio.app.scenes import KEEP
+    from studio.sim import scene as scene_module
 
+    scenes_before = {id(s) for s in scene_module._SCENES.values()}
+    users_before = set(studio.users._USERS)
     open_panel(app)
     for k in range(KEEP + 4):
         assert app.tabs.design.set_canvas("width", 0.80 + 0.01 * k)
     assert app.wait_idle(60)
-    assert len(app.scenes) <= KEEP and cached_scenes() <= KEEP + 3   # + the tests' own scenes
-    import studio.users
-    assert len(studio.users._USERS) <= 2 * (KEEP + 3)
+    new_scenes = [s for s in scene_module._SCENES.values() if id(s) not in scenes_before]
+    new_users = set(studio.users._USERS) - users_before
+    assert len(app.scenes) <= KEEP and len(new_scenes) <= KEEP
+    assert len(new_users) <= 2 * KEEP
 
 
 def test_a_saved_layout_reopens_its_design(app):
