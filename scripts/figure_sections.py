@@ -409,10 +409,10 @@ def render_optimize_three(d: dict) -> dict[str, str]:
         x = runs[m]
         first = _first_within(x["history"], opt)
         gap = "0 (the optimum)" if m == "exhaustive" else f"{100 * (x['best_effort'] / opt - 1):.1f} %"
+        reached = ("(all scored)" if m == "exhaustive" else "" if m == "static" else
+                   f"evaluation {first:,}" if first else "not reached")
         rows.append(f"| {m} | {','.join(map(str, x['best_layout']))} | {x['best_effort']:.3f} | "
-                    f"{gap} | {x['evaluations']:,} | "
-                    f"{'evaluation ' + format(first, ',') if first else 'not reached'} | "
-                    f"{x['wall_s']:.0f} s |")
+                    f"{gap} | {x['evaluations']:,} | {reached} | {x['wall_s']:.1f} s |")
     ex = runs["exhaustive"]
     return {"table": "\n".join(rows),
             "optimum": f"{','.join(map(str, ex['best_layout']))} (F = {opt:.3f})",
