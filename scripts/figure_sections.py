@@ -342,7 +342,7 @@ def render_population(d: dict) -> dict[str, str]:
     who = w0["worst_person"]
     on_new = next(p for p in ev["worst"]["people"] if p["name"] == who)["effort"]["mean"]
     return {"table": "\n".join(rows),
-            "summary": (f"the worst-off person on the default body's optimum, {who}, has "
+            "summary": (f"The worst-off person on the default body's optimum, {who}, has "
                         f"F = {w0['worst']:.2f} there and {on_new:.2f} on the worst-objective "
                         f"layout ({100 * (on_new / w0['worst'] - 1):+.0f} %); that layout's "
                         f"worst-off person has F = {w1['worst']:.2f} (10 trials, seeds 0-9)"),
@@ -442,16 +442,51 @@ def bench_table(b: dict) -> str:
             "physics_steps_per_s_all_cores", "costmap_18_cells_s", "costmap_success",
             "tree_layouts_per_s_one_core", "costmap_4x8_s", "costmap_4x8_cells",
             "exhaustive_4x8_layouts_per_s_one_core", "exhaustive_4x8_feasible_layouts"}
+    ceiling = (c["steps_per_s"] / c["processes"] / 25) if c else None
+    labels = {
+        "rl_training_steps_per_s": lambda v: (
+            "PPO motion-agent training, one process", f"{v:,.0f} control steps/s"
+            + (f" ({100 * v / ceiling:.0f} % of one core's physics ceiling, {ceiling:,.0f})"
+               if ceiling else "")),
+        "exhaustive_layouts_per_s": lambda v: (
+            f"exhaustive search through the optimizer ({v['layouts']} layouts, both cores)",
+            f"{v['layouts_per_s']:.1f} layouts/s"),
+        "bo_s_per_iteration": lambda v: (
+            f"Ax BO, seconds per iteration (first {v['iterations']} BO iterations)",
+            f"{v['seconds_per_iteration']:.2f} s (Sobol {v['sobol_seconds_per_iteration']:.2f} s)"),
+        "ui_agent_s_to_2pct": lambda v: (
+            "UI agent, time to reach 2 % of the exhaustive optimum",
+            f"{v['seconds']:.1f} s, {v['evaluations']} evaluations" if v.get("reached")
+            else "not reached"),
+        "drag_to_effort_s": lambda v: ("studio, drag-to-effort latency (server side, method-three)",
+                                       _value(v, 1e3, " ms")),
+        "drag_to_effort_4x8_s": lambda v: ("studio, drag-to-effort latency, 4 x 8 panel",
+                                           _value(v, 1e3, " ms")),
+        "replay_frame_s": lambda v: ("studio, replay frame (pose, tendon paths, viser update)",
+                                     _value(v, 1e3, " ms")),
+        "rl_trial_s": lambda v: ("RL user, one three-button trial", _value(v, 1e3, " ms")),
+        "cluster": lambda v: (
+            f"exhaustive search of {v['layouts']} layouts, Ray (local cluster) against local "
+            f"processes, {v['workers']} workers",
+            f"**{v['ratio']:.2f}x** ({v['ray_wall_s']:.1f} s against {v['local_wall_s']:.1f} s), "
+            + ("the same best layout and F" if v.get("same") else "DIFFERENT results"))
+            if "ratio" in v else ("Ray cluster", v.get("skipped", "not measured")),
+    }
     for k, v in b.items():
         if k in skip:
             continue
-        rows.append(f"| `{k}` | {_value(v)} |")
+        if k in labels:
+            label, text = labels[k](v)
+            rows.append(f"| {label} | {text} |")
+        else:
+            rows.append(f"| `{k}` | {_value(v)} |")
     return "\n".join(rows)
 
 
-def _value(v) -> str:
+def _value(v, scale: float = 1.0, unit: str = "") -> str:
     if isinstance(v, dict) and "median" in v:
-        return f"{v['median']:.4g} ({v['min']:.4g}-{v['max']:.4g}, {v['repeats']} repeats)"
+        return (f"{v['median'] * scale:.3g}{unit} ({v['min'] * scale:.3g}-{v['max'] * scale:.3g}, "
+                f"{v['repeats']} repeats)")
     if isinstance(v, float):
         return f"{v:.4g}"
     if isinstance(v, dict):
