@@ -185,6 +185,10 @@ def render_rl_user(d: dict) -> dict[str, str]:
                          f"{e['effort']['mean'] / p['effort']['mean']:.1f} times as much), "
                          f"success {e['success_rate']:.0%}, completion {e['completion_time_s']:.2f} s "
                          f"(planner {p['completion_time_s']:.2f} s)"),
+            "validated": "; ".join(
+                f"{v['person']} {v['success']:.0%} of {len(v['cells'])} cells "
+                f"({v['trials']} trial each, design {v['design']['name']!r})"
+                for v in card.get("validated_bodies", [])) or "no bodies validated",
             "card": (f"{card['training_steps']['bc']:,} behaviour-cloning steps and "
                      f"{card['training_steps']['ppo']:,} PPO steps in "
                      f"{card['wall_s']['total'] / 60:.0f} min; shipped the policy of step "
