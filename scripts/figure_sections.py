@@ -144,11 +144,14 @@ def run_rl_user(r: Runner) -> dict:
            "rl_unseen": r.studio("costmap", "--user", "rl", "--trials", "3", "--design", unseen),
            "rl_eval": r.studio("evaluate", "--layout", "8,9,10", "--user", "rl", "--trials", "10"),
            "planner_eval": r.studio("evaluate", "--layout", "8,9,10", "--trials", "10")}
-    try:
-        out["rl_left"] = r.studio("costmap", "--user", "rl", "--trials", "3", "--design",
-                                  r.file("left.toml", LEFT))
-    except SystemExit:            # no left arm yet: the section says so
-        out["rl_left"] = None
+    out["rl_left"] = r.studio("costmap", "--user", "rl", "--trials", "3", "--design",
+                              r.file("left.toml", LEFT))
+    left = '\n[[people]]\nname = "left-handed"\narm = "left"\n'
+    panel_text = (ROOT / "docs" / "designs" / "settings-panel.toml").read_text()
+    out["rl_left_panel"] = r.studio("costmap", "--user", "rl", "--trials", "3", "--design",
+                                    r.file("left-panel.toml", panel_text + left))
+    out["rl_left_unseen"] = r.studio("costmap", "--user", "rl", "--trials", "3", "--design",
+                                     r.file("left-unseen.toml", UNSEEN + left))
     out["card"] = json.loads((ROOT / "models" / "motion_policy.json").read_text())
     return out
 
@@ -170,7 +173,9 @@ def render_rl_user(d: dict) -> dict[str, str]:
             "| --- | --- | --- |"]
     for label, key in (("method canvas, 18 cells", "rl_map"), ("4 x 8 panel, 32 cells", "rl_panel"),
                        ("unseen canvas 0.45 m away, 0.20 m below", "rl_unseen"),
-                       ("method canvas, left arm", "rl_left")):
+                       ("method canvas, left arm", "rl_left"),
+                       ("4 x 8 panel, left arm", "rl_left_panel"),
+                       ("unseen canvas, left arm", "rl_left_unseen")):
         if d.get(key) is None:
             rows.append(f"| {label} | not measured (no left arm in this run) | |")
             continue
