@@ -29,6 +29,19 @@ def wait_for(predicate, timeout: float = 60.0, what: str = "condition"):
     raise AssertionError(f"timed out waiting for {what}")
 
 
+def wait_until(condition, what: str, deadline_s: float = 120.0):
+    """Poll ``condition()`` until it returns something truthy (returned); fail after
+    ``deadline_s`` seconds (generous: CI is a loaded 2-core machine) naming ``what``."""
+    end = time.monotonic() + deadline_s
+    while True:
+        value = condition()
+        if value:
+            return value
+        if time.monotonic() > end:
+            raise AssertionError(f"not within {deadline_s:.0f} s: {what}")
+        time.sleep(0.05)
+
+
 # -- processes -----------------------------------------------------------------------------
 def _stat(pid: int) -> list[str] | None:
     try:

@@ -18,11 +18,11 @@ import socket
 import subprocess
 import sys
 import threading
-import time
 from dataclasses import replace
 from pathlib import Path
 
 import pytest
+from apphelpers import wait_until
 
 from studio.design.design import Person, load_design
 from studio.evaluate.executors import LocalExecutor, RayExecutor
@@ -31,17 +31,6 @@ ROOT = Path(__file__).resolve().parents[1]
 DEADLINE_S = 120.0          # generous: CI is a loaded 2-core machine
 BUDGET = 160                # exhaustive search's first 160 layouts: 10 chunks of 16
 PANEL = ROOT / "docs" / "designs" / "settings-panel.toml"
-
-
-def wait_for(condition, what: str, deadline_s: float = DEADLINE_S):
-    end = time.monotonic() + deadline_s
-    while True:
-        value = condition()
-        if value:
-            return value
-        if time.monotonic() > end:
-            raise AssertionError(f"not within {deadline_s:.0f} s: {what}")
-        time.sleep(0.05)
 
 
 def busy_workers(cluster) -> list[int]:
@@ -176,7 +165,7 @@ def test_a_killed_ray_worker_is_retried_and_the_search_ends_the_same(
 
     def kill_a_running_worker():
         first.wait(DEADLINE_S)
-        pid = wait_for(lambda: busy_workers(cluster), "a Ray worker runs a task")[0]
+        pid = wait_until(lambda: busy_workers(cluster), "a Ray worker runs a task")[0]
         os.kill(pid, signal.SIGKILL)
         killed.append(pid)
 
@@ -188,8 +177,8 @@ def test_a_killed_ray_worker_is_retried_and_the_search_ends_the_same(
     assert killed, "no worker was killed"
     assert (res.best_layout, res.best_effort, res.history) == \
         (local_search.best_layout, local_search.best_effort, local_search.history)
-    wait_for(lambda: any("worker died" in r.getMessage().lower() for r in caplog.records),
-             "the cluster's notice that a worker running a task died")
+    wait_until(lambda: any("worker died" in r.getMessage().lower() for r in caplog.records),
+               "the cluster's notice that a worker running a task died")
 
 
 # -- the command line and the studio ----------------------------------------------------
@@ -264,17 +253,17 @@ def test_a_studio_job_on_the_cluster_shows_progress_completes_and_can_be_cancell
         # A whole exhaustive search: it shows progress, its tasks run on the cluster, and
         # cancel stops them.
         long = jobs.start("optimize", {"method": "exhaustive", **on_ray})
-        wait_for(lambda: (store.get_job(long).progress or 0) > 0, "the job shows progress")
+        wait_until(lambda: (store.get_job(long).progress or 0) > 0, "the job shows progress")
         assert store.get_job(long).status == "running"
-        wait_for(lambda: not idle(ray_ex), "the job's tasks run on the cluster")
+        wait_until(lambda: not idle(ray_ex), "the job's tasks run on the cluster")
         assert jobs.cancel(long)
-        wait_for(lambda: store.get_job(long).status == "cancelled", "the job is cancelled")
-        wait_for(lambda: idle(ray_ex), "the cluster's CPUs are free again")
+        wait_until(lambda: store.get_job(long).status == "cancelled", "the job is cancelled")
+        wait_until(lambda: idle(ray_ex), "the cluster's CPUs are free again")
         assert store.get_job(long).progress < 1
         # A short one completes with the numbers of local processes.
         short = jobs.start("optimize", {"method": "exhaustive", "budget": BUDGET, **on_ray})
-        job = wait_for(lambda: (j := store.get_job(short)).status in ("done", "failed") and j,
-                       "the job ends")
+        job = wait_until(lambda: (j := store.get_job(short)).status in ("done", "failed") and j,
+                         "the job ends")
         assert job.status == "done", job.error
         assert job.progress == 1.0
         assert tuple(job.result["best_layout"]) == local_search.best_layout

@@ -20,6 +20,7 @@ import time
 from pathlib import Path
 
 import pytest
+from apphelpers import wait_until
 
 from studio.errors import StudioError
 from studio.evaluate.bench_hooks import noop, planner_trial
@@ -70,17 +71,6 @@ def fails_on_two(i):
 
 
 # -- helpers ----------------------------------------------------------------------------
-
-def wait_for(condition, what: str, deadline_s: float = DEADLINE_S):
-    """Poll ``condition()`` until it returns something truthy; fail after the deadline."""
-    end = time.monotonic() + deadline_s
-    while True:
-        value = condition()
-        if value:
-            return value
-        if time.monotonic() > end:
-            raise AssertionError(f"not within {deadline_s:.0f} s: {what}")
-        time.sleep(0.05)
 
 
 def markers(d: Path) -> list[tuple[int, int]]:
@@ -251,7 +241,7 @@ def test_cancel_stops_running_and_pending_tasks(executor, tmp_path):
     n = 40
 
     def cancel_once_one_runs():
-        wait_for(lambda: markers(tmp_path), "a task started")
+        wait_until(lambda: markers(tmp_path), "a task started")
         cancel.set()
 
     watcher = threading.Thread(target=cancel_once_one_runs, daemon=True)
@@ -260,7 +250,7 @@ def test_cancel_stops_running_and_pending_tasks(executor, tmp_path):
     watcher.join()
     assert got == []                          # every task was still waiting for `go`
     for _, pid in markers(tmp_path):          # running tasks were stopped, not left waiting
-        wait_for(lambda: not alive(pid), f"the process {pid} of a cancelled task ended")
+        wait_until(lambda: not alive(pid), f"the process {pid} of a cancelled task ended")
     # The executor works on, and whatever it was going to start has been started by now.
     assert sorted(executor.map(noop, range(8))) == [(i, i) for i in range(8)]
     started = markers(tmp_path)
@@ -273,10 +263,10 @@ def test_a_killed_ray_worker_is_retried_and_the_results_are_the_same(ray_ex, tmp
     killed = {}
 
     def kill_one_running_task():
-        i, pid = wait_for(lambda: markers(tmp_path), "a task started")[0]
+        i, pid = wait_until(lambda: markers(tmp_path), "a task started")[0]
         killed.update(i=i, pid=pid)
         os.kill(pid, signal.SIGKILL)
-        wait_for(lambda: not alive(pid), "the killed worker is gone")
+        wait_until(lambda: not alive(pid), "the killed worker is gone")
         (tmp_path / "go").touch()
 
     killer = threading.Thread(target=kill_one_running_task, daemon=True)
@@ -287,8 +277,8 @@ def test_a_killed_ray_worker_is_retried_and_the_results_are_the_same(ray_ex, tmp
     runs = [pid for i, pid in markers(tmp_path) if i == killed["i"]]
     assert killed["pid"] in runs and len(runs) == 2     # the killed run and its retry
     # The cluster's notice of the death reaches the log, never stdout (``--json``).
-    wait_for(lambda: any("worker died" in r.getMessage() for r in caplog.records),
-             "the cluster's notice of the killed worker reached the log")
+    wait_until(lambda: any("worker died" in r.getMessage() for r in caplog.records),
+               "the cluster's notice of the killed worker reached the log")
     assert "(raylet)" not in capfd.readouterr().out
 
 
@@ -308,13 +298,13 @@ def test_local_workers_die_with_a_killed_parent(tmp_path):
     parent = subprocess.Popen([sys.executable, str(script), str(marks)], env=env,
                               stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     try:
-        workers = wait_for(lambda: len(markers(marks)) == 2 and markers(marks),
-                           "both workers are running a task")
+        workers = wait_until(lambda: len(markers(marks)) == 2 and markers(marks),
+                             "both workers are running a task")
     finally:
         parent.kill()                              # SIGKILL: no chance to clean up
         parent.wait()
     for _, pid in workers:
-        wait_for(lambda: not alive(pid), f"worker {pid} ended after its parent's kill -9")
+        wait_until(lambda: not alive(pid), f"worker {pid} ended after its parent's kill -9")
 
 
 def test_in_a_daemonic_process_tasks_run_in_that_process():
