@@ -499,7 +499,10 @@ def test_a_design_built_in_the_page_refuses_a_forbidden_drop_and_comes_back_afte
             type_into(s, "Button name", "ok", lambda: st.design.button_names[0] == "ok")
             type_into(s, "Size (m)", "0.08", lambda: st.design.buttons[0].size == 0.08)
             page.get_by_role("button", name="Add button").click()
-            wait_for(lambda: st.design.n_buttons == 4, 30, "the new button")
+            # The server's design changes first and the form's redraw reaches the page after
+            # it: type the new button's name only once the page's form shows that button.
+            wait_for(lambda: st.design.n_buttons == 4 and s.field("Button name").input_value()
+                     == st.design.button_names[3], 30, "the new button in the page's form")
             type_into(s, "Button name", "menu", lambda: st.design.button_names[3] == "menu")
             type_into(s, "Presses", "ok, 2, 3, menu",
                       lambda: st.design.task.sequences[0].presses == (0, 1, 2, 3))
