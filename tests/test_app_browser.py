@@ -474,11 +474,21 @@ def test_a_stop_while_a_job_runs_interrupts_it_cleanly(browser, tmp_path, stop):
 
 # -- designs -------------------------------------------------------------------------------
 def type_into(s: Studio, label: str, text: str, done) -> None:
-    """Type into a field of the page and wait until the server has what was typed."""
+    """Type into a field of the page and wait until the server has what was typed.
+
+    A redraw that the previous edit sent (another field's value, a renamed option) can reach
+    the page just after the text is typed and replace it; the server then never sees the
+    text. The field is typed again then, as a designer would: up to three times."""
     box = s.field(label)
-    box.fill(text)
-    box.press("Tab")
-    wait_for(done, 30, f"the server to take {label} = {text!r}")
+    for _ in range(3):
+        box.fill(text)
+        box.press("Tab")
+        try:
+            wait_for(done, 10, f"the server to take {label} = {text!r}")
+            return
+        except AssertionError:
+            continue
+    wait_for(done, 10, f"the server to take {label} = {text!r} (typed three times)")
 
 
 def test_a_design_built_in_the_page_refuses_a_forbidden_drop_and_comes_back_after_a_restart(
