@@ -361,9 +361,25 @@ def _design_file(name: str):
     return load_design(str(Path(__file__).resolve().parents[1] / "docs" / "designs" / name))
 
 
+def _tree_rate(layouts: list[tuple[int, ...]], task, n: int = 120) -> tuple[float, int]:
+    """Layouts/s of the prefix tree on one core over (at most ``n`` of) the layouts whose
+    first press (trial seed 0) is the first layout's: one worker's share of an exhaustive
+    search (``evaluate_tree_parallel`` splits by first press)."""
+    from studio.evaluate.prefix_tree import evaluate_tree
+    from studio.sim.simulate import path_of
+
+    plan = get_task(task).plan(0)
+    first = path_of(layouts[0], plan)[0]
+    group = [lay for lay in layouts if path_of(lay, plan)[0] == first][:n]
+    evaluate_tree(group[:2], task, "planner", 0)       # warm the scene and the IK
+    t0 = time.perf_counter()
+    evaluate_tree(group, task, "planner", 0)
+    return len(group) / (time.perf_counter() - t0), len(group)
+
+
 def _design_4x8(repeats: int, out: dict, lines: list[str]) -> None:
     from studio.design.space import LayoutSpace
-    from studio.evaluate.prefix_tree import evaluate_tree
+    from studio.evaluate.prefix_tree import all_three_button_layouts
 
     if "design_file" in out:
         from studio.design.design import load_design
@@ -374,20 +390,24 @@ def _design_4x8(repeats: int, out: dict, lines: list[str]) -> None:
     cells = costmap("planner", trials=1, design=panel)
     out["costmap_4x8_s"] = time.perf_counter() - t0
     out["costmap_4x8_cells"] = len(cells)
-    layouts = [lay for lay in LayoutSpace(edges).enumerate()][:60]
-    evaluate_tree(layouts[:2], get_task(edges), "planner", 0)  # warm the scene
-    t0 = time.perf_counter()
-    evaluate_tree(layouts, get_task(edges), "planner", 0)
-    rate = len(layouts) / (time.perf_counter() - t0)
+    rate, n = _tree_rate(list(LayoutSpace(edges).enumerate()), get_task(edges))
+    three, n3 = _tree_rate(all_three_button_layouts(), get_task("three"))
+    presses, presses3 = get_task(edges).presses_per_trial, get_task("three").presses_per_trial
     out["exhaustive_4x8_layouts_per_s_one_core"] = rate
+    out["exhaustive_4x8_presses_per_s_one_core"] = rate * presses
+    out["exhaustive_default_presses_per_s_one_core"] = three * presses3
+    out["exhaustive_4x8_vs_default_per_press"] = rate * presses / (three * presses3)
     feasible = LayoutSpace(panel).count()
     out["exhaustive_4x8_feasible_layouts"] = {panel.name: feasible,
                                               edges.name: LayoutSpace(edges).count()}
     lines.append(f"design {panel.name!r}: cost map of {len(cells)} cells x 1 trial in "
                  f"{out['costmap_4x8_s']:.2f} s; exhaustive search through the prefix tree "
-                 f"{rate:.1f} layouts/s on one core ({len(layouts)} layouts of {edges.name!r}; "
-                 f"all {feasible:,} feasible layouts of {panel.name!r} would take "
-                 f"{feasible / rate / 60:.0f} min on one core)")
+                 f"{rate:.1f} layouts/s on one core ({n} layouts of {edges.name!r} sharing a "
+                 f"first press, {presses} presses each) = {rate * presses:.0f} presses/s against "
+                 f"{three * presses3:.0f} on the default design ({n3} layouts, {presses3} presses "
+                 f"each): {out['exhaustive_4x8_vs_default_per_press']:.2f}x per press; all "
+                 f"{feasible:,} feasible layouts of {panel.name!r} would take "
+                 f"{feasible / rate / 60:.0f} min on one core")
 
 
 _SECTION_FUNCS: dict[str, Callable] = {

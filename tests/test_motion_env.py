@@ -139,7 +139,7 @@ def test_single_button_variant_parks_the_sphere_and_other_buttons(scene):
 
 def test_env_observation_is_what_the_rl_user_sees_in_the_core(scene):
     """The env starts like a core trial: rest posture, rest activations, fresh muscles."""
-    from studio.sim.simulate import initial_state
+    from studio.sim.simulate import initial_fatigue, initial_state
 
     env = MotionEnv(scene)
     obs, _ = env.reset(seed=2)
@@ -155,7 +155,7 @@ def test_env_observation_is_what_the_rl_user_sees_in_the_core(scene):
     mujoco.mj_step1(scene.model, st.data)
     core_obs = MotionTask(scene).observe(st.data, env.target)
     np.testing.assert_array_equal(obs, core_obs)
-    np.testing.assert_allclose(env.fatigue.MA, st.fatigue.MA)
+    np.testing.assert_allclose(env.fatigue.MA, initial_fatigue(scene, st).MA)
 
 
 def test_action_maps_to_excitations():

@@ -3,9 +3,13 @@
 - ``drag_to_effort_latency``: from a layout change (a button moved to another cell
   its design allows) to its F and F_i ready to show: the same ``service.compute`` the
   editor's worker runs (one planner trial of the design's task, its summary and the
-  replay data behind it); the method's three-button design by default.
+  replay data behind it), with the studio's ``BlockCache`` of the blocks earlier layouts
+  simulated (a drag re-simulates the blocks that press the moved button); the method's
+  three-button design by default. The drags cycle over the movable buttons, so the
+  median mixes buttons pressed in every block with buttons pressed in one.
   ``drag_to_effort_latency_4x8``: the same on the 4 x 8 settings panel
-  (``docs/designs/settings-panel.toml``: four buttons, seven presses and a rest per trial).
+  (``docs/designs/settings-panel.toml``: four buttons, nine presses and three rests per
+  trial).
 - ``replay_frame_time``: to pose one replay frame: ``mj_kinematics`` + tendon paths
   for the skeleton and muscles, the muscle colours of the chosen quantity, and the
   viser scene update (41 body poses and the muscle lines) on a real viser server on
@@ -22,7 +26,7 @@ from pathlib import Path
 from studio.app.arm import get_drawing
 from studio.app.editing import default_layout, move_button
 from studio.app.replay import QUANTITIES, Replay
-from studio.app.service import compute, quiet_stdout
+from studio.app.service import BlockCache, compute, quiet_stdout
 from studio.design.design import Design, builtin_design, load_design
 from studio.design.geometry import Layout
 from studio.design.space import LayoutSpace
@@ -47,18 +51,22 @@ def drag_to_effort_latency(repeats: int = 20, design: Design | None = None) -> d
     scene = scene_for(get_task(design))
     space = LayoutSpace(design)
     layout = default_layout(design)
-    compute(design, layout.cells, 0, scene=scene)       # warm caches (IK, rest solution)
+    blocks = BlockCache()
+    compute(design, layout.cells, 0, scene=scene, blocks=blocks)   # warm caches (IK, rest)
     movable = [b for b in range(design.n_buttons) if len(space.options[b]) > 1]
-    times = []
+    times, by_button = [], {design.button_names[b]: [] for b in movable}
     for k in range(repeats):
         b = movable[k % len(movable)]
         targets = [c for c in space.options[b] if c not in layout.cells]
         t0 = time.perf_counter()
-        moved = move_button(layout, b, targets[k % len(targets)], design)
-        result = compute(design, moved.cells, 0, scene=scene)
+        # a new layout every time (a repeated one would be a cache hit)
+        moved = move_button(layout, b, targets[(k // len(movable)) % len(targets)], design)
+        result = compute(design, moved.cells, 0, scene=scene, blocks=blocks)
         assert result.evaluation is not None
         times.append(time.perf_counter() - t0)
+        by_button[design.button_names[b]].append(times[-1])
     out = _stats(times)
+    out["median_by_button"] = {name: statistics.median(v) for name, v in by_button.items() if v}
     out["design"] = design.ident()
     return out
 

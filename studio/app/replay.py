@@ -14,7 +14,7 @@ import numpy as np
 
 from studio.sim import fatigue
 from studio.sim.scene import Scene
-from studio.sim.simulate import Rollout, initial_state
+from studio.sim.simulate import Rollout, initial_fatigue, initial_state
 
 QUANTITIES = {
     "activation": "activation (fraction of maximum)",
@@ -68,7 +68,7 @@ class Replay:
     def from_rollout(cls, scene: Scene, controller, rollout: Rollout,
                      names: tuple[str, ...] = ()) -> "Replay":
         act = rollout.series("activation")
-        state0 = initial_state(scene, controller).fatigue
+        state0 = initial_fatigue(scene, initial_state(scene, controller))
         trace = fatigue.run(act, rollout.dt, state0)
         sq = (trace.MA - np.clip(act, 0, 1)) ** 2
         total = sq.sum(axis=1, keepdims=True)

@@ -45,7 +45,7 @@ class StudioApp:
         from studio.app.editing import default_layout
         from studio.app.jobs import JobManager, store_path
         from studio.app.scenes import Scenes
-        from studio.app.service import Worker, quiet_stdout
+        from studio.app.service import BlockCache, Worker, quiet_stdout
         from studio.app.state import StudioState
         from studio.app.tabs import Tabs
         from studio.app.view import DEFAULT_VIEW, VIEWS, setup_lighting
@@ -56,6 +56,7 @@ class StudioApp:
         self.interrupted_at_start = self.store.mark_interrupted()
         self.job_manager = JobManager(self.store)
         self.scenes = Scenes()
+        self.blocks = BlockCache()        # simulated blocks of earlier layouts (drags)
         self.state = StudioState()
         if design is not None:
             self.state.design, self.state.draft = design, Draft.of(design)

@@ -6,6 +6,9 @@ on ``scene_for`` that task and reduced with the same ``summarize_trials`` that
 ``evaluate --design FILE --trials 1`` number, and the rollout behind it is kept for the
 replay.
 A worker thread serves the newest request only: dragging quickly never queues stale work.
+A ``BlockCache`` keeps the blocks (the steps up to and after each rest) simulated for
+earlier layouts, so a drag re-simulates only the blocks that press the moved button; the
+numbers are exactly those of a fresh trial.
 
 ``compute_people`` does this for every person of the design (people with the same body
 share one trial, as ``evaluate_population`` does), so the population on screen is
@@ -20,18 +23,70 @@ import sys
 import threading
 import time
 import traceback
+from collections import OrderedDict
+from collections.abc import MutableMapping
 from dataclasses import dataclass
 from typing import Callable
 
 from studio.app.replay import Replay
 from studio.design.design import Design, Person
 from studio.design.geometry import Layout
-from studio.design.task import get_task
+from studio.design.task import Task, get_task
 from studio.evaluate.evaluation import Evaluation, get_user, summarize_trials
 from studio.evaluate.population import Population, body_of
 from studio.evaluate.trial import trial_of
 from studio.sim.scene import Scene, scene_for
-from studio.sim.simulate import run_rollout
+from studio.sim.simulate import Blocks, Controller, Segment, run_rollout
+
+
+class BlockCache:
+    """Blocks simulated for earlier trials (``run_rollout``'s ``blocks``), by scene, user,
+    task and seed; the ``max_blocks`` most recently used are kept. Thread-safe."""
+
+    def __init__(self, max_blocks: int = 256):
+        self.max_blocks = max_blocks
+        self._lru: OrderedDict[tuple, list[Segment]] = OrderedDict()
+        self._lock = threading.Lock()
+
+    def view(self, scene: Scene, controller: Controller, task: Task, seed: int) -> Blocks:
+        """The blocks of trials of ``controller`` on ``scene`` for ``task`` and ``seed``."""
+        return _BlockView(self, (scene.hash, controller.name, repr(controller.identity()),
+                                 repr(task), int(seed)))
+
+    def __len__(self) -> int:
+        return len(self._lru)
+
+
+class _BlockView(MutableMapping):
+    def __init__(self, cache: BlockCache, prefix: tuple):
+        self._cache, self._prefix = cache, prefix
+
+    def __getitem__(self, key):
+        c = self._cache
+        with c._lock:
+            value = c._lru[(self._prefix, key)]
+            c._lru.move_to_end((self._prefix, key))
+            return value
+
+    def __setitem__(self, key, value) -> None:
+        c = self._cache
+        with c._lock:
+            c._lru[(self._prefix, key)] = value
+            c._lru.move_to_end((self._prefix, key))
+            while len(c._lru) > c.max_blocks:
+                c._lru.popitem(last=False)
+
+    def __delitem__(self, key) -> None:
+        with self._cache._lock:
+            del self._cache._lru[(self._prefix, key)]
+
+    def __iter__(self):
+        with self._cache._lock:
+            keys = [k for p, k in self._cache._lru if p == self._prefix]
+        return iter(keys)
+
+    def __len__(self) -> int:
+        return sum(1 for _ in self)
 
 
 @dataclass(frozen=True)
@@ -45,18 +100,21 @@ class Result:
 
 
 def compute(design: Design, cells: tuple[int, ...], seed: int, user: str = "planner",
-            scene: Scene | None = None, person: Person | None = None) -> Result:
+            scene: Scene | None = None, person: Person | None = None,
+            blocks: BlockCache | None = None) -> Result:
     """One trial of ``user`` on the layout of ``design``: its Evaluation and its Replay.
 
     ``scene``: the design's scene for ``person`` (default ``scene_for`` its task and
-    ``person``; None: the model as built)."""
+    ``person``; None: the model as built). ``blocks``: blocks of earlier trials to reuse."""
     t0 = time.perf_counter()
     key = (design.hash, tuple(cells), seed)
     task = get_task(design)
     scene = scene or scene_for(task, person)
     layout = Layout(tuple(cells), task.canvas)
     controller = get_user(user, scene)      # UserError for a missing RL policy
-    rollout = run_rollout(scene, controller, layout, task, seed)
+    rollout = run_rollout(scene, controller, layout, task, seed,
+                          blocks.view(scene, controller, task, seed) if blocks is not None
+                          else None)
     ev = summarize_trials(layout, task, [trial_of(rollout)], seed, "3cc-r",
                           time.perf_counter() - t0, design.ident(), design.button_names)
     replay = Replay.from_rollout(scene, controller, rollout, design.button_names)
@@ -74,7 +132,8 @@ class PeopleResult:
 
 
 def compute_people(design: Design, cells: tuple[int, ...], seed: int,
-                   scene_of: Callable[[Person], Scene] | None = None) -> PeopleResult:
+                   scene_of: Callable[[Person], Scene] | None = None,
+                   blocks: BlockCache | None = None) -> PeopleResult:
     """``compute`` (planner, one trial, ``seed``) for each distinct body of the design's
     people; ``scene_of(person)`` gives their scene (default ``scene_for``)."""
     t0 = time.perf_counter()
@@ -83,7 +142,8 @@ def compute_people(design: Design, cells: tuple[int, ...], seed: int,
         body = body_of(person)
         if body not in by_body:
             scene = scene_of(person) if scene_of is not None else None
-            by_body[body] = compute(design, cells, seed, "planner", scene=scene, person=person)
+            by_body[body] = compute(design, cells, seed, "planner", scene=scene, person=person,
+                                    blocks=blocks)
     results = tuple(by_body[body_of(p)] for p in design.people)
     population = Population.of(design, [r.evaluation for r in results])
     return PeopleResult(results[0].key, results, population, time.perf_counter() - t0)

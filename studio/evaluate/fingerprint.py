@@ -51,6 +51,8 @@ NOT_MODEL = {
     "studio.users.rl_user.MODELS_DIR": "where the policy lives; its content is in the user's identity",
     "studio.users.rl_user.COMPETENT_SUCCESS": "which bodies the RL user agrees to serve, not a "
                                               "number of any trial it simulates",
+    "studio.evaluate.prefix_tree.FATIGUE_BATCH": "how many layouts one 3CC-r call runs; every "
+                                                 "layout's numbers are the same for any value",
 }
 
 

@@ -6,26 +6,66 @@ after "rest -> 3 -> 7" is identical in both. The prefix tree simulates every
 distinct prefix once and resumes from a saved MjData copy, so every ordered
 three-button layout (4,896) costs 18 + 306 + 4,896 segments instead of
 3 x 4,896, and gives exactly the numbers of a full ``run_rollout``.
+
+A rest's hold leaves the arm in the trial's start state, so a block (the steps
+after a rest, up to the next one) is shared by every layout that puts its buttons
+in the same cells, whatever came before: a prefix is keyed within its block
+(``simulate.blocks_of``). The physics is simulated once per key; 3CC-r, which
+carries fatigue over the whole trial, then runs over each layout's activations,
+many layouts per call (``fatigue.step`` broadcasts over them).
 """
 
 from __future__ import annotations
 
 import os
-from collections import defaultdict
+from collections import Counter, defaultdict
+from dataclasses import replace
 from typing import Callable, Iterable
+
+import numpy as np
 
 from studio.design.geometry import Layout
 from studio.design.task import CONTROL_DT, get_task
 from studio.evaluate.trial import TrialResult, segment_efforts, trial_from_segments
 from studio.lifetime import spawn_pool
+from studio.sim import fatigue
 from studio.sim.scene import Scene, scene_for
-from studio.sim.simulate import SimState, copy_state, initial_state, rest_tip, run_segment
+from studio.sim.simulate import (
+    Segment,
+    SimState,
+    blocks_of,
+    copy_state,
+    home_of,
+    initial_fatigue,
+    path_of,
+    run_segment,
+)
 from studio.users import get_user
 
+#: Layouts whose 3CC-r runs in one broadcast call.
+FATIGUE_BATCH = 64
 
-def path_of(layout: tuple[int, ...], plan) -> tuple[int, ...]:
-    """The cell of each step of ``plan`` on ``layout`` (-1 for a rest): a trial's tree path."""
-    return tuple(-1 if step.is_rest else layout[step.button] for step in plan)
+
+def _with_efforts(batch: list[tuple[tuple[int, ...], list[Segment]]],
+                  state0: fatigue.FatigueState, dt: float) -> list[list]:
+    """3CC-r over each layout's segments, all layouts in one run: per layout, the
+    (button, segment_efforts, pressed, steps) of each segment."""
+    lengths = [sum(s.steps for s in segs) for _, segs in batch]
+    n_mus = state0.MA.shape[-1]
+    TL = np.zeros((max(lengths), len(batch), n_mus))
+    for i, (_, segs) in enumerate(batch):
+        TL[:lengths[i], i] = np.concatenate([s.activation for s in segs])
+    start = fatigue.FatigueState(*(np.repeat(x[None], len(batch), axis=0) for x in state0))
+    c_eff = np.ascontiguousarray(fatigue.run(TL, dt, start).c_eff.T)     # (layouts, steps)
+    out = []
+    for i, (_, segs) in enumerate(batch):
+        rows, k = [], 0
+        for seg in segs:
+            full = replace(seg, c_eff=c_eff[i, k:k + seg.steps])
+            rows.append((seg.button, segment_efforts(full, dt), seg.pressed, seg.steps))
+            k += seg.steps
+        out.append(rows)
+    return out
 
 
 def evaluate_tree(layouts: Iterable[tuple[int, ...]], task="three", user: str = "planner",
@@ -34,8 +74,8 @@ def evaluate_tree(layouts: Iterable[tuple[int, ...]], task="three", user: str = 
     """One trial (trial seed ``seed``) of every layout, sharing simulated prefixes.
 
     For a seed the task's plan (which button, in what order, where the rests are) is
-    the same for every layout, so two layouts whose first k steps ask for the same
-    cells share those k segments. ``cancel`` (anything with ``is_set()``) stops between
+    the same for every layout, so two layouts whose steps of a block ask for the same
+    cells share those segments. ``cancel`` (anything with ``is_set()``) stops between
     layouts. ``scene``: the task's scene (default ``scene_for(task)``; a person's body).
     """
     t = get_task(task)
@@ -45,42 +85,60 @@ def evaluate_tree(layouts: Iterable[tuple[int, ...]], task="three", user: str = 
     for lay in layouts:
         t.check(Layout(lay, t.canvas))
     plan = t.plan(seed)
-    home = rest_tip(scene, controller) if any(s.is_rest for s in plan) else None
+    home = home_of(scene, controller)
+    state0 = initial_fatigue(scene, home.state)
+    first_of = [first for first, end in blocks_of(plan) for _ in range(first, end)]
     n_required = sum(1 for s in plan if not s.is_rest)
     dt = CONTROL_DT
-    out: dict[tuple[int, ...], TrialResult] = {}
-    # Simulated prefixes: path prefix -> (state after it, [(button, efforts, pressed, steps)])
-    cache: dict[tuple[int, ...], tuple[SimState | None, list]] = {
-        (): (initial_state(scene, controller), [])}
 
-    def extend(prefix: tuple[int, ...], layout: Layout):
-        if prefix in cache:
-            return cache[prefix]
-        parent_state, parent_segs = extend(prefix[:-1], layout)
-        if parent_state is None:          # an earlier press failed: nothing more is simulated
-            cache[prefix] = (None, parent_segs)
-            return cache[prefix]
-        state = copy_state(scene, parent_state)
-        seg = run_segment(scene, controller, state, layout, t, plan[len(prefix) - 1], seed, home)
-        segs = parent_segs + [(seg.button, segment_efforts(seg, dt), seg.pressed, seg.steps)]
-        cache[prefix] = (state if seg.pressed else None, segs)
-        return cache[prefix]
+    def keys_of(path: tuple[int, ...]) -> list[tuple[int, tuple[int, ...]]]:
+        return [(first_of[j], path[first_of[j]:j + 1]) for j in range(len(plan))]
 
-    # Visit layouts grouped by path so that finished subtrees can be dropped.
+    # Visit layouts grouped by path; a key's segment (and the state after it) is kept
+    # while a layout still to come needs it.
     paths = [path_of(lay, plan) for lay in layouts]
     order = sorted(range(len(layouts)), key=lambda i: paths[i])
-    for done, i in enumerate(order, 1):
+    needed = Counter(k for p in paths for k in keys_of(p))
+    segments: dict[tuple, Segment] = {}
+    states: dict[tuple, SimState] = {}
+    out: dict[tuple[int, ...], TrialResult] = {}
+    pending: list[tuple[tuple[int, ...], list[Segment]]] = []
+
+    def flush() -> None:
+        for (lay, _), rows in zip(pending, _with_efforts(pending, state0, dt)):
+            out[lay] = trial_from_segments(lay, seed, controller.name, rows, n_required, dt)
+        pending.clear()
+        if progress is not None:
+            progress(len(out), len(layouts))
+
+    for i in order:
         if cancel is not None and cancel.is_set():
             break
-        lay = layouts[i]
-        _, segs = extend(paths[i], Layout(lay, t.canvas))
-        out[lay] = trial_from_segments(lay, seed, controller.name, segs, n_required, dt)
-        # Drop cached states of prefixes that no later layout needs.
-        nxt = paths[order[done]] if done < len(order) else ()
-        for k in [k for k in cache if k and nxt[:len(k)] != k]:
-            del cache[k]
-        if progress is not None:
-            progress(done, len(layouts))
+        lay, keys = layouts[i], keys_of(paths[i])
+        layout = Layout(lay, t.canvas)
+        segs: list[Segment] = []
+        for j, key in enumerate(keys):
+            if key not in segments:
+                first = key[0]
+                state = (copy_state(scene, home.state, segment=j) if j == first
+                         else copy_state(scene, states[keys[j - 1]]))
+                segments[key] = run_segment(scene, controller, state, layout, t, plan[j],
+                                            seed, home)
+                if j + 1 < len(plan) and first_of[j + 1] == first:   # a next step resumes it
+                    states[key] = state
+            segs.append(segments[key])
+            if not segs[-1].pressed:      # a failed press: nothing more is simulated
+                break
+        pending.append((lay, segs))
+        for key in keys:
+            needed[key] -= 1
+            if not needed[key]:
+                segments.pop(key, None)
+                states.pop(key, None)
+        if len(pending) >= FATIGUE_BATCH:
+            flush()
+    if pending:
+        flush()
     return out
 
 

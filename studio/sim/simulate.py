@@ -4,15 +4,25 @@ A rollout is a chain of segments, one per step of the task's plan: a button
 transition (the button appears, the controller drives the 32 muscles every control
 step, 50 ms, and the segment ends when the tip touches the button's square on the
 canvas, see ``studio.sim.press``, or when the task's timeout runs out), or a rest
-(the arm is lowered to the rest posture and held there for ``rest_s`` seconds while
-3CC-r recovers). Every segment draws its noise from its own generators, seeded by
-(trial seed, segment index), so a rollout that shares a prefix with another can
-resume from a saved state and give exactly the numbers a full rollout gives.
+(the controller lowers the arm, then it is held still at the rest posture, at the
+rest posture's static activations, for ``rest_s`` seconds while 3CC-r recovers).
+Every segment draws its noise from its own generators, seeded by (trial seed,
+segment index), so a rollout that shares a prefix with another can resume from a
+saved state and give exactly the numbers a full rollout gives.
+
+Physics first, fatigue after: 3CC-r never acts back on the muscles or the controller,
+so segments are simulated without it and ``with_fatigue`` runs 3CC-r once over the
+trial's activations. A rest's hold ends in the trial's start state (posture,
+activations, controller), so what follows a rest depends only on the cells of its
+block (the steps up to the next rest) and its segment indices: ``run_rollout`` can
+reuse a block simulated for another layout (``blocks``) and the prefix tree shares
+blocks as well as prefixes.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from collections.abc import MutableMapping
+from dataclasses import dataclass, field, replace
 from typing import Any, Protocol
 
 import mujoco
@@ -68,7 +78,8 @@ class Controller(Protocol):
         """Excitations in [0, 1] for the 32 muscles, called after ``mj_step1``."""
 
     def rested(self, state: Any) -> bool:
-        """During a rest: has the arm been lowered and held for the rest's seconds?"""
+        """During a rest: has the arm been lowered (the hold that follows is not the
+        controller's: the simulation holds the arm still at the start posture)?"""
 
     def settled(self, state: Any) -> bool:
         """After a press: is the movement that made it over (the next may start)?"""
@@ -85,16 +96,18 @@ class Segment:
     excitation: np.ndarray    # (n, 32) controls sent to the muscles
     qpos: np.ndarray          # (n, nq) joint angles (radians)
     tip: np.ndarray           # (n, 3) controller tip (world, metres)
-    c_eff: np.ndarray         # (n,) 3CC-r effort cost per step
-    MF: np.ndarray            # (n, 32) fatigued fraction per muscle
     shoulder_load: np.ndarray  # (n,) mean relative force of the 15 shoulder muscles
+    c_eff: np.ndarray | None = None   # (n,) 3CC-r effort cost per step (``with_fatigue``)
+    MF: np.ndarray | None = None      # (n, 32) fatigued fraction per muscle (``with_fatigue``)
 
     @property
     def steps(self) -> int:
-        return len(self.c_eff)
+        return len(self.activation)
 
     @property
     def effort(self) -> float:
+        if self.c_eff is None:
+            raise ValueError("a physics-only segment has no effort yet: run with_fatigue")
         return float(self.c_eff.sum())
 
     @property
@@ -109,11 +122,11 @@ class Segment:
 
 @dataclass
 class SimState:
-    """Everything needed to resume a rollout between segments."""
+    """Everything physical needed to resume a rollout between segments (3CC-r is not:
+    ``with_fatigue`` runs it afterwards)."""
 
     data: mujoco.MjData
     controller: Any
-    fatigue: fatigue.FatigueState
     segment: int
 
 
@@ -174,19 +187,25 @@ class Rollout:
         return out
 
 
-def initial_state(scene: Scene, controller: Controller) -> SimState:
-    """Rest posture, activations at the rest posture's static solution, fresh muscles."""
+def initial_state(scene: Scene, controller: Controller, segment: int = 0) -> SimState:
+    """Rest posture, activations at the rest posture's static solution: a trial's start,
+    and where a rest's hold leaves the arm (then ``segment`` is the next step's index)."""
     data = scene.make_data()
     cstate, act = controller.initial(scene, data)
     data.act[scene.muscle_ids] = act
     mujoco.mj_forward(scene.model, data)
-    return SimState(data, cstate, fatigue.fresh_state(act), 0)
+    return SimState(data, cstate, segment)
 
 
-def copy_state(scene: Scene, state: SimState) -> SimState:
+def initial_fatigue(scene: Scene, state: SimState) -> fatigue.FatigueState:
+    """Fresh muscles holding ``state``'s activations (a trial starts with them)."""
+    return fatigue.fresh_state(state.data.act[scene.muscle_ids])
+
+
+def copy_state(scene: Scene, state: SimState, segment: int | None = None) -> SimState:
     data = mujoco.MjData(scene.model)
     mujoco.mj_copyData(data, scene.model, state.data)
-    return SimState(data, state.controller, state.fatigue, state.segment)
+    return SimState(data, state.controller, state.segment if segment is None else segment)
 
 
 def frame_skip(scene: Scene) -> int:
@@ -194,19 +213,26 @@ def frame_skip(scene: Scene) -> int:
     return int(round(CONTROL_DT / scene.model.opt.timestep))
 
 
-def control_step(scene: Scene, data: mujoco.MjData, excitation: np.ndarray,
-                 fstate: fatigue.FatigueState, nstep: int) -> tuple[fatigue.FatigueState, float]:
-    """The rest of one 50 ms control step, after ``mj_step1`` and the controller's ``act``.
-
-    Sends ``excitation`` (32 values in [0, 1]) to the muscles, finishes the physics step
-    and takes the other ``nstep - 1`` (``frame_skip``), then advances 3CC-r with the
-    activations as target load. Returns (fatigue state, C_eff of this step). Every
-    simulated user steps through here: the core's rollouts and the motion agent's env.
-    """
+def physics_step(scene: Scene, data: mujoco.MjData, excitation: np.ndarray,
+                 nstep: int) -> None:
+    """The rest of one 50 ms control step, after ``mj_step1`` and the controller's ``act``:
+    sends ``excitation`` (32 values in [0, 1]) to the muscles, finishes the physics step
+    and takes the other ``nstep - 1`` (``frame_skip``)."""
     m = scene.model
     data.ctrl[scene.muscle_ids] = excitation
     mujoco.mj_step2(m, data)
     mujoco.mj_step(m, data, nstep=nstep - 1)
+
+
+def control_step(scene: Scene, data: mujoco.MjData, excitation: np.ndarray,
+                 fstate: fatigue.FatigueState, nstep: int) -> tuple[fatigue.FatigueState, float]:
+    """``physics_step``, then 3CC-r advanced with the activations as target load.
+
+    Returns (fatigue state, C_eff of this step). The motion agent's env steps through
+    here; the core's rollouts take the same ``physics_step`` and run 3CC-r over the
+    same activations afterwards (``with_fatigue``), value for value the same.
+    """
+    physics_step(scene, data, excitation, nstep)
     return fatigue.step(fstate, data.act[scene.muscle_ids], CONTROL_DT)
 
 
@@ -220,35 +246,58 @@ def step_target(scene: Scene, layout: Layout, task: Task, step: Step,
             cell)
 
 
+@dataclass(frozen=True)
+class Home:
+    """The rest posture a rest lowers the arm to, and the state its hold leaves.
+
+    state: the trial's start state (never advanced; copied). tip: the controller tip
+    there (world, metres). load: the shoulder load there (fraction of maximum force).
+    """
+
+    state: SimState
+    tip: np.ndarray
+    load: float
+
+
+def home_of(scene: Scene, controller: Controller) -> Home:
+    """The trial's start state (``initial_state``) with its tip and shoulder load."""
+    state = initial_state(scene, controller)
+    d, shoulder = state.data, scene.shoulder_muscle_ids
+    load = float(np.mean(np.abs(d.actuator_force[shoulder]) / scene.max_force[shoulder]))
+    return Home(state, d.site_xpos[scene.tip_site].copy(), load)
+
+
 def run_segment(scene: Scene, controller: Controller, state: SimState, layout: Layout,
-                task: Task, step: Step | int, seed: int, rest_tip: np.ndarray | None = None
+                task: Task, step: Step | int, seed: int, home: Home | None = None
                 ) -> Segment:
     """Advance ``state`` in place through one step of the plan (a button, or a rest).
 
-    A press segment ends at the press or after ``task.timeout_s``; a rest lasts until the
-    controller has lowered the arm and held it ``rest_s`` seconds (at most 60 s more).
+    A press segment ends at the press or after ``task.timeout_s``. A rest lasts until
+    the controller has lowered the arm (at most 60 s), then holds it still at ``home``
+    (default ``home_of``) for ``rest_s`` seconds: the state becomes ``home.state``'s.
+    The segment is physics only (``with_fatigue`` adds 3CC-r).
     """
     step = Step(step) if isinstance(step, (int, np.integer)) else step
+    if step.is_rest and home is None:
+        home = home_of(scene, controller)
     m, d = scene.model, state.data
     nstep = frame_skip(scene)
     target, cell = step_target(scene, layout, task, step,
-                               rest_tip if rest_tip is not None else scene.tip(d))
+                               home.tip if step.is_rest else scene.tip(d))
     scene.show_buttons(d, layout, only=None if task.show_all or step.is_rest else step.button)
     scene.show_target(d, target.position if task.show_all and not step.is_rest else None)
     rng = np.random.default_rng([seed, state.segment])
     aim_rng = np.random.default_rng([seed, state.segment, AIM_STREAM])
     cstate, _aim = controller.start(scene, d, state.controller, target, aim_rng)
-    seconds = task.timeout_s if not step.is_rest else 60.0 + step.rest_s
+    seconds = task.timeout_s if not step.is_rest else 60.0
     max_steps = int(round(seconds / CONTROL_DT))
+    n_hold = int(round(step.rest_s / CONTROL_DT)) if step.is_rest else 0
     n_mus = len(scene.muscle_ids)
-    act = np.empty((max_steps, n_mus))
-    exc = np.empty((max_steps, n_mus))
-    qpos = np.empty((max_steps, m.nq))
-    tip = np.empty((max_steps, 3))
-    c_eff = np.empty(max_steps)
-    MF = np.empty((max_steps, n_mus))
-    load = np.empty(max_steps)
-    fstate = state.fatigue
+    act = np.empty((max_steps + n_hold, n_mus))
+    exc = np.empty((max_steps + n_hold, n_mus))
+    qpos = np.empty((max_steps + n_hold, m.nq))
+    tip = np.empty((max_steps + n_hold, 3))
+    load = np.empty(max_steps + n_hold)
     shoulder = scene.shoulder_muscle_ids
     f0 = scene.max_force[shoulder]
     uv = task.canvas.cell_uv(cell) if not step.is_rest else None
@@ -258,14 +307,13 @@ def run_segment(scene: Scene, controller: Controller, state: SimState, layout: L
     while n < max_steps:
         mujoco.mj_step1(m, d)
         u, cstate = controller.act(scene, d, cstate, rng)
-        fstate, c = control_step(scene, d, u, fstate, nstep)
-        act[n], exc[n], qpos[n], c_eff[n], MF[n] = d.act[scene.muscle_ids], u, d.qpos, c, fstate.MF
+        physics_step(scene, d, u, nstep)
+        act[n], exc[n], qpos[n] = d.act[scene.muscle_ids], u, d.qpos
         tip[n] = d.site_xpos[scene.tip_site]
         load[n] = np.mean(np.abs(d.actuator_force[shoulder]) / f0)
         n += 1
         if step.is_rest:
             if controller.rested(cstate):
-                pressed = True
                 break
         elif pressed or touches(scene.frame, uv, target.size, task.press_depth,
                                 task.press_behind, tip[n - 1], previous):
@@ -273,32 +321,86 @@ def run_segment(scene: Scene, controller: Controller, state: SimState, layout: L
             if controller.settled(cstate):
                 break
         previous = tip[n - 1]
-    state.controller, state.fatigue = cstate, fstate
+    if step.is_rest:           # the hold: still at the start posture, 3CC-r recovers
+        mujoco.mj_copyData(d, m, home.state.data)
+        cstate = home.state.controller
+        hold = slice(n, n + n_hold)
+        act[hold] = exc[hold] = d.act[scene.muscle_ids]
+        qpos[hold], tip[hold], load[hold] = d.qpos, home.tip, home.load
+        n += n_hold
+    state.controller = cstate
     state.segment += 1
     return Segment(-1 if step.is_rest else step.button, cell, pressed or step.is_rest,
                    act[:n].copy(), exc[:n].copy(), qpos[:n].copy(), tip[:n].copy(),
-                   c_eff[:n].copy(), MF[:n].copy(), load[:n].copy())
+                   load[:n].copy())
 
 
-def rest_tip(scene: Scene, controller: Controller) -> np.ndarray:
-    """Where the controller tip is at the rest posture (world, metres)."""
-    d = scene.make_data()
-    scene.set_posture(d, scene.rest_z)
-    return scene.tip(d)
+def with_fatigue(segments: list[Segment], state0: fatigue.FatigueState) -> list[Segment]:
+    """The segments of one trial with 3CC-r run over their activations from ``state0``
+    (new Segments with ``c_eff`` and ``MF``; the given ones are left as they are)."""
+    if not segments:
+        return []
+    trace = fatigue.run(np.concatenate([s.activation for s in segments]), CONTROL_DT, state0)
+    out, k = [], 0
+    for s in segments:
+        out.append(replace(s, c_eff=trace.c_eff[k:k + s.steps].copy(),
+                           MF=trace.MF[k:k + s.steps].copy()))
+        k += s.steps
+    return out
+
+
+def blocks_of(plan: tuple[Step, ...]) -> list[tuple[int, int]]:
+    """(first, end) step indices of each block of ``plan``: the steps up to and including
+    a rest, or to the plan's end. A block after a rest starts from the start state."""
+    out, first = [], 0
+    for j, step in enumerate(plan):
+        if step.is_rest:
+            out.append((first, j + 1))
+            first = j + 1
+    if first < len(plan):
+        out.append((first, len(plan)))
+    return out
+
+
+def path_of(cells: tuple[int, ...], plan: tuple[Step, ...]) -> tuple[int, ...]:
+    """The cell of each step of ``plan`` on a layout's ``cells`` (-1 for a rest)."""
+    return tuple(-1 if step.is_rest else cells[step.button] for step in plan)
+
+
+#: Simulated blocks by (first step index, cells of the block's steps): see ``run_rollout``.
+Blocks = MutableMapping[tuple[int, tuple[int, ...]], list[Segment]]
 
 
 def run_rollout(scene: Scene, controller: Controller, layout: Layout, task: Task,
-                seed: int) -> Rollout:
-    """One trial from rest with fresh muscles; stops at the first failed press."""
+                seed: int, blocks: Blocks | None = None) -> Rollout:
+    """One trial from rest with fresh muscles; stops at the first failed press.
+
+    ``blocks``: simulated blocks of earlier trials of this scene, controller, task and
+    seed; a block found there is not simulated again, one simulated here is added (the
+    numbers are exactly those without it).
+    """
     task.check(layout)
     plan = task.plan(seed)
     rollout = Rollout(layout, task.name, tuple(s.button for s in plan if not s.is_rest), seed,
                       controller.name)
-    state = initial_state(scene, controller)
-    home = rest_tip(scene, controller) if any(s.is_rest for s in plan) else None
-    for step in plan:
-        seg = run_segment(scene, controller, state, layout, task, step, seed, home)
-        rollout.segments.append(seg)
-        if not seg.pressed:
+    home = home_of(scene, controller)
+    path = path_of(layout.cells, plan)
+    segments: list[Segment] = []
+    for first, end in blocks_of(plan):
+        key = (first, path[first:end])
+        block = blocks.get(key) if blocks is not None else None
+        if block is None:
+            state = copy_state(scene, home.state, segment=first)
+            block = []
+            for step in plan[first:end]:
+                block.append(run_segment(scene, controller, state, layout, task, step, seed,
+                                         home))
+                if not block[-1].pressed:
+                    break
+            if blocks is not None:
+                blocks[key] = block
+        segments.extend(block)
+        if not block[-1].pressed:
             break
+    rollout.segments = with_fatigue(segments, initial_fatigue(scene, home.state))
     return rollout

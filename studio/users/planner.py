@@ -102,7 +102,7 @@ class PlannerState:
     goal: np.ndarray | None = None     # goal posture (radians), corrected after the path
     target: np.ndarray | None = None   # world point aimed at (metres); None while resting
     a_prev: np.ndarray | None = None   # last commanded activation (32,)
-    rest_until: float | None = None    # during a rest: t at which it is over (s)
+    rest_until: float | None = None    # during a rest: t at which the arm is lowered (s)
     floor0: float = 0.0                # co-contraction level at the path's start (fraction)
     floor1: float = 0.0                # ... and the one it ramps to over the path
 
@@ -347,7 +347,7 @@ class PlannerUser:
             goal, aim = scene.rest_z.copy(), target.position
             T = self.movement_time(dist_of(aim), c.rest_width)
             return replace(state, t=0.0, T=T, coef=quintic(z0, v0, a0, goal, T), goal=goal,
-                           target=None, rest_until=T + target.hold_s,
+                           target=None, rest_until=T,
                            floor0=self.floor(state), floor1=0.0), aim
         aim = self.aim(target, rng, scene.side)
         reach = self._edge_point(scene, target)

@@ -105,7 +105,7 @@ COMPETENT_SUCCESS = 0.95   # cost-map success on a body for the card to say the 
 class RLState:
     target: np.ndarray | None = None   # world point to reach; None while resting
     t: float = 0.0                     # seconds since the target appeared
-    rest_until: float | None = None    # during a rest: t at which it is over (s)
+    rest_until: float | None = None    # during a rest: t at which the arm has sunk (s)
 
 
 class RLUser:
@@ -144,7 +144,7 @@ class RLUser:
               rng: np.random.Generator) -> tuple[RLState, np.ndarray]:
         """The policy reaches for the button's centre; a rest relaxes every muscle."""
         if target.is_rest:
-            return RLState(None, 0.0, REST_LOWER_S + target.hold_s), target.position
+            return RLState(None, 0.0, REST_LOWER_S), target.position
         aim = np.asarray(target.position, dtype=float).copy()
         return RLState(aim), aim
 

@@ -271,7 +271,8 @@ class LayoutTab(Tab):
 
         def job():
             return compute_people(design, key[1], key[2],
-                                  scene_of=lambda person: app.scenes.of(design, person))
+                                  scene_of=lambda person: app.scenes.of(design, person),
+                                  blocks=app.blocks)
 
         app.eval_worker.submit(job, self._evaluation_done)
 

@@ -258,7 +258,7 @@ class ReplayTab(Tab):
 
         def job():
             return compute(design, key[1], key[2], user, scene=app.scenes.of(design, person),
-                           person=person)
+                           person=person, blocks=app.blocks)
 
         def done(out):
             with app.lock:
