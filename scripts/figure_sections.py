@@ -444,13 +444,22 @@ def bench_table(b: dict) -> str:
                     f"{b['costmap_4x8_s']:.2f} s |")
         rows.append(f"| 4 x 8 panel: exhaustive search, layouts per second on one core | "
                     f"{b['exhaustive_4x8_layouts_per_s_one_core']:.1f} |")
+        if "exhaustive_4x8_vs_default_per_press" in b:
+            rows.append(
+                "| 4 x 8 panel against the default design, exhaustive search per press "
+                "(layouts/s x presses per trial, one core) | "
+                f"{b['exhaustive_4x8_presses_per_s_one_core']:.0f} against "
+                f"{b['exhaustive_default_presses_per_s_one_core']:.0f} presses/s = "
+                f"**{b['exhaustive_4x8_vs_default_per_press']:.2f}x** |")
     skip = {"machine", "sections", "physics_steps_per_s", "physics_steps_per_s_spread",
             "planner_trial_s", "planner_trial_s_spread", "planner_trial_physics_steps",
             "planner_overhead_ratio", "planner_overhead_ratio_per_body",
             "planner_overhead_ratio_worst_body", "population_3_people",
             "physics_steps_per_s_all_cores", "costmap_18_cells_s", "costmap_success",
             "tree_layouts_per_s_one_core", "costmap_4x8_s", "costmap_4x8_cells",
-            "exhaustive_4x8_layouts_per_s_one_core", "exhaustive_4x8_feasible_layouts"}
+            "exhaustive_4x8_layouts_per_s_one_core", "exhaustive_4x8_feasible_layouts",
+            "exhaustive_4x8_presses_per_s_one_core", "exhaustive_default_presses_per_s_one_core",
+            "exhaustive_4x8_vs_default_per_press"}
     ceiling = (c["steps_per_s"] / c["processes"] / 25) if c else None
     labels = {
         "rl_training_steps_per_s": lambda v: (
@@ -469,8 +478,11 @@ def bench_table(b: dict) -> str:
             else "not reached"),
         "drag_to_effort_s": lambda v: ("studio, drag-to-effort latency (server side, method-three)",
                                        _value(v, 1e3, " ms")),
-        "drag_to_effort_4x8_s": lambda v: ("studio, drag-to-effort latency, 4 x 8 panel",
-                                           _value(v, 1e3, " ms")),
+        "drag_to_effort_4x8_s": lambda v: (
+            "studio, drag-to-effort latency, 4 x 8 panel (median per dragged button)",
+            _value(v, 1e3, " ms") + ("; " + ", ".join(
+                f"{name} {t * 1e3:.0f} ms" for name, t in v["median_by_button"].items())
+                if "median_by_button" in v else "")),
         "replay_frame_s": lambda v: ("studio, replay frame (pose, tendon paths, viser update)",
                                      _value(v, 1e3, " ms")),
         "rl_trial_s": lambda v: ("RL user, one three-button trial", _value(v, 1e3, " ms")),
