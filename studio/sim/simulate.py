@@ -187,14 +187,14 @@ class Rollout:
         return out
 
 
-def initial_state(scene: Scene, controller: Controller, segment: int = 0) -> SimState:
+def initial_state(scene: Scene, controller: Controller) -> SimState:
     """Rest posture, activations at the rest posture's static solution: a trial's start,
-    and where a rest's hold leaves the arm (then ``segment`` is the next step's index)."""
+    and where a rest's hold leaves the arm."""
     data = scene.make_data()
     cstate, act = controller.initial(scene, data)
     data.act[scene.muscle_ids] = act
     mujoco.mj_forward(scene.model, data)
-    return SimState(data, cstate, segment)
+    return SimState(data, cstate, 0)
 
 
 def initial_fatigue(scene: Scene, state: SimState) -> fatigue.FatigueState:
