@@ -8,7 +8,10 @@ Pass bands, stated in the endurance issue before any run: endurance within 2 % o
 cycle (one pass of the sequences) where either gives out, strength left within 1
 percentage point in every region and for the weakest muscle.
 
-    python scripts/fast_vs_coupled.py [--quick] [--json]
+    python scripts/fast_vs_coupled.py [--quick] [--replays R] [--json]
+
+``--replays R``: the fast scheme's plays of one simulated movement in a row (default
+``studio.sim.endurance.REPLAYS``), to see what fewer simulations cost in accuracy.
 """
 
 from __future__ import annotations
@@ -27,7 +30,8 @@ from studio.design.design import load_design  # noqa: E402
 from studio.design.geometry import Layout  # noqa: E402
 from studio.design.task import get_task  # noqa: E402
 from studio.sim.scene import scene_for  # noqa: E402
-from studio.sim.simulate import run_rollout  # noqa: E402
+from studio.sim.endurance import REPLAYS  # noqa: E402
+from studio.sim.simulate import run_long  # noqa: E402
 from studio.users import get_user  # noqa: E402
 
 DESIGN = ROOT / "docs" / "designs" / "ten-minutes.toml"
@@ -48,7 +52,7 @@ def cases(quick: bool):
                     yield design, person, cells, minutes, rest
 
 
-def compare(design, person, cells, minutes, rest, seed=0) -> dict:
+def compare(design, person, cells, minutes, rest, seed=0, replays=REPLAYS) -> dict:
     base = replace(get_task(design), minutes=minutes, rest_s=rest, break_every_s=0.0,
                    break_s=0.0)
     out = {"person": person.name, "layout": list(cells), "minutes": minutes, "rest_s": rest}
@@ -57,7 +61,7 @@ def compare(design, person, cells, minutes, rest, seed=0) -> dict:
         scene = scene_for(task, person)
         user = get_user("planner", scene)
         t0 = time.perf_counter()
-        r = run_rollout(scene, user, Layout(cells, task.canvas), task, seed)
+        r = run_long(scene, user, Layout(cells, task.canvas), task, seed, replays=replays)
         e = r.endurance
         out[scheme] = {"wall_s": time.perf_counter() - t0, "presses": len(r.presses),
                        "duration_s": e.duration_s,
@@ -83,13 +87,14 @@ def compare(design, person, cells, minutes, rest, seed=0) -> dict:
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--quick", action="store_true")
+    p.add_argument("--replays", type=int, default=REPLAYS)
     p.add_argument("--json", action="store_true")
     args = p.parse_args(argv)
-    rows = [compare(*c) for c in cases(args.quick)]
+    rows = [compare(*c, replays=args.replays) for c in cases(args.quick)]
     if args.json:
         print(json.dumps({"bands": {"endurance": "within 2 % or one cycle",
                                     "strength_left": "within 1 percentage point"},
-                          "cases": rows}))
+                          "replays": args.replays, "cases": rows}))
         return 0
     for r in rows:
         c, f = r["coupled"], r["fast"]

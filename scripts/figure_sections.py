@@ -795,6 +795,26 @@ register(Section("fast_scheme", "the fast long-task scheme against the fully cou
                  run_fast_scheme, render_fast_scheme))
 
 
+def run_fast_scheme_replays(r: Runner) -> dict:
+    code = ("import runpy, sys; sys.argv = ['fast_vs_coupled.py', '--replays', '8', '--json']; "
+            "runpy.run_path('scripts/fast_vs_coupled.py', run_name='__main__')")
+    return r.python(code)
+
+
+def render_fast_scheme_replays(d: dict) -> dict[str, str]:
+    n = len(d["cases"])
+    both = sum(c["endurance_ok"] and c["strength_ok"] for c in d["cases"])
+    diffs = sorted(c["strength_diff"] * 100 for c in d["cases"])
+    speed = sorted(c["speedup"] for c in d["cases"])
+    return {"summary": (f"with {d['replays']} plays in a row instead: {both} of {n} cases inside "
+                        f"both bands, strength left up to {diffs[-1]:.1f} pp off (median "
+                        f"{diffs[n // 2]:.1f} pp), speed-up median {speed[n // 2]:.1f}x")}
+
+
+register(Section("fast_scheme_replays", "the fast scheme with 8 plays of a movement in a row",
+                 run_fast_scheme_replays, render_fast_scheme_replays))
+
+
 def run_long_task_bench(r: Runner) -> dict:
     return r.studio("bench", "--only", "long-task")
 

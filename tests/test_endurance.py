@@ -15,7 +15,6 @@ from studio.design.design import DesignError, builtin_design, parse_design
 from studio.design.geometry import Layout
 from studio.design.task import get_task
 from studio.evaluate.trial import TrialResult, trial_of
-from studio.sim.endurance import BOUND_TOL
 from studio.sim.scene import scene_for
 from studio.sim.simulate import run_rollout
 from studio.users import get_user
@@ -92,9 +91,9 @@ def test_fatigue_accumulates_and_acts_within_each_muscles_capacity(scheme):
     assert e.strength_left.shoulder < e.strength_left.elbow  # ... most at the shoulder
     act = r.series("activation")
     capacity = 1.0 - r.series("MF")
-    # Never past what is left: coupled, within the activation dynamics' lag; fast, a replayed
-    # movement within BOUND_TOL of it (else it is simulated again).
-    assert np.max(act - capacity) < (0.01 if scheme == "coupled" else BOUND_TOL + 1e-9)
+    # Never past what is left, within the activation dynamics' lag (a replayed movement is
+    # clipped to what is left at the start of each of its segments).
+    assert np.max(act - capacity) < 0.01
 
 
 def test_a_dearer_layout_leaves_less_strength():
@@ -172,6 +171,21 @@ def test_the_fast_scheme_holds_the_coupled_simulation(cells, person):
         assert abs(getattr(fast.endurance.strength_left, k)
                    - getattr(coupled.endurance.strength_left, k)) <= 0.01, k
     assert (fast.endurance.endurance_s is None) == (coupled.endurance.endurance_s is None)
+
+
+def test_the_fast_scheme_finds_endurance_where_the_coupled_simulation_does():
+    """The top row without rests gives out within a minute. The failed press comes after
+    its sequence was played again, so the fast scheme goes back and simulates every press
+    from there: the issue's band, within 2 % or one cycle (one pass of the sequence)."""
+    task = long_task(minutes=1.0, rest_s=0.0)
+    both = rollout((0, 1, 2), replace(task, scheme="coupled"))
+    coupled = both.endurance
+    fast = rollout((0, 1, 2), replace(task, scheme="fast")).endurance
+    assert coupled.endurance_s is not None and fast.endurance_s is not None
+    cycle_s = coupled.duration_s * len(THREE.sequences[0]) / len(both.presses)
+    assert abs(fast.endurance_s - coupled.endurance_s) <= max(0.02 * coupled.endurance_s,
+                                                              cycle_s)
+    assert {"DELT1", "DELT2"} & set(fast.gave_out)
 
 
 HALF_MINUTE = LONG + "minutes = 0.3\nrest_s = 1.0\n"

@@ -45,9 +45,14 @@ from studio.sim.scene import Scene
 
 COURSE_DT = 10.0          # seconds between samples of strength left over a long task
 BOUND_TOL = 0.02          # a muscle within this of its capacity is held at its bound
-#: The fast scheme re-simulates a rest or sequence once any muscle's capacity has fallen by
-#: more than this (fraction of maximum) since it was simulated (``simulate.run_long``).
-FAST_TOL = 0.05
+#: The fast scheme plays a rest or sequence again, each activation clipped to what is left of
+#: its muscle, until the movement would need more than this beyond what is left of a muscle
+#: (fraction of maximum): then it is simulated again (``simulate.run_long``).
+OVERDRAW_TOL = 0.02
+#: ... and at most this many times in a row: then it is simulated again, with the motor noise
+#: of that point of the task. One noise draw's movement costs more or less than the average
+#: one; played again too often, it carries its draw over minutes (``docs/endurance.md``).
+REPLAYS = 2
 GAVE_OUT_SHARE = 0.5      # ... for at least this share of the failed press: it gave out
 
 

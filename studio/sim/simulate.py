@@ -39,7 +39,8 @@ from studio.sim import fatigue
 from studio.sim.endurance import (
     BOUND_TOL,
     COURSE_DT,
-    FAST_TOL,
+    OVERDRAW_TOL,
+    REPLAYS,
     Endurance,
     fatigue_params,
     gave_out,
@@ -486,70 +487,88 @@ def fatigue_failed(scene: Scene, controller: Controller, before, layout: Layout,
 
 @dataclass
 class _Unit:
-    """A simulated rest or sequence of a long task, kept for the fast scheme: its segments,
-    the capacities (1 - MF) it was simulated at, and the physical state after it."""
+    """A simulated rest or sequence of a long task, kept for the fast scheme: its segments
+    and the physical state after it (never changed: copied from)."""
 
     segments: list[Segment]
-    capacity: np.ndarray
     end: SimState
+    plays: int = 0
 
 
 def _replayed(unit: _Unit, acting: Acting, tol: float) -> list[Segment] | None:
     """``unit``'s movement again, with 3CC-r advanced over its activations from ``acting``'s
-    state (which it advances): the segments, or None (``acting`` untouched) when capacities
-    have moved by more than ``tol`` since it was simulated or an activation would come
-    within BOUND_TOL of what is left of a muscle (where the bounds start to bind, the
-    movement changes: it is simulated again)."""
-    if np.max(unit.capacity - acting.capacity) > tol:
-        return None
+    state (which it advances), each activation clipped to what is left of its muscle: the
+    segments, or None (``acting`` untouched) where the movement would need more than
+    ``tol`` beyond what is left of a muscle (there the bounds change the movement: it is
+    simulated again). Capacities act only through the bounds, so a movement whose bounds
+    do not bind is the one the physics would make; one noise draw is played again."""
     state, out = acting.state, []
     for seg in unit.segments:
-        trace = fatigue.run(seg.activation, CONTROL_DT, state, acting.params)
-        if np.any(seg.activation > 1.0 - trace.MF - BOUND_TOL):
+        capacity = 1.0 - state.MF
+        if np.max(seg.activation - capacity) > tol:
             return None
-        out.append(replace(seg, c_eff=trace.c_eff, MF=trace.MF, MA=trace.MA))
+        load = np.minimum(seg.activation, capacity)
+        trace = fatigue.run(load, CONTROL_DT, state, acting.params)
+        out.append(replace(seg, activation=load, c_eff=trace.c_eff, MF=trace.MF, MA=trace.MA))
         state = trace.final
     acting.state = state
     return out
 
 
+@dataclass(frozen=True)
+class _Place:
+    """Where a long task stands between two of its units (a rest or a sequence): all that
+    going back there takes. k: sequences begun; rest_s: the rest before sequence k (0:
+    none); state: the physical state (a copy, never changed); n_segments, n_course: how
+    many segments and samples of strength left were recorded by then."""
+
+    k: int
+    rest_s: float
+    elapsed: float
+    next_break: float
+    next_sample: float
+    fatigue: fatigue.FatigueState
+    state: SimState
+    n_segments: int
+    n_course: int
+
+
 def run_long(scene: Scene, controller: Controller, layout: Layout, task: Task,
-             seed: int, scheme: str | None = None) -> Rollout:
+             seed: int, scheme: str | None = None, replays: int = REPLAYS) -> Rollout:
     """One trial of a long task (or of a trial with fatigue acting): every rest and sequence
     simulated with 3CC-r stepped inline (see ``studio.sim.endurance``), or, with the
     ``fast`` scheme (``Task.scheme``, the default for long tasks), a rest or sequence already
-    simulated is played again with 3CC-r advanced over its activations, until capacities
-    have moved by more than ``FAST_TOL`` since it was simulated or an activation comes
-    within BOUND_TOL of what is left of a muscle: then it is simulated again, at the
-    capacities of the moment (``_replayed``). ``Rollout.endurance`` says how it ended; ``Rollout.sequence`` lists
-    the presses asked for up to the end."""
+    simulated is played again with 3CC-r advanced over its activations (``_replayed``), at
+    most ``replays`` times in a row and until the movement would need more than
+    ``OVERDRAW_TOL`` beyond what is left of a muscle: then it is simulated again, from the
+    state, the capacities and with the noise of that point of the task. A press that fails for fatigue in the fast scheme, after
+    its sequence was played again, sends the task back to where it was first played
+    again since it was last simulated, and from there every unit is simulated until past
+    the failed press, so endurance is found with the coupled simulation's resolution.
+    ``Rollout.endurance`` says how it ended; ``Rollout.sequence`` lists the presses asked
+    for up to the end."""
     task.check(layout)
     fast = task.is_long and (scheme or task.scheme) == "fast"
     home = home_of(scene, controller)
-    params = fatigue_params(scene, task)
-    acting = Acting(initial_fatigue(scene, home.state), params)
+    acting = Acting(initial_fatigue(scene, home.state), fatigue_params(scene, task))
     state = copy_state(scene, home.state, segment=0)
+    spare = copy_state(scene, home.state)      # the state before a press, for fatigue_failed
     sequences = task.ordered(seed)
     duration = task.duration_s
-    next_break = task.break_every_s if task.break_every_s > 0 else math.inf
     segments: list[Segment] = []
-    units: dict[tuple, _Unit] = {}
-    asked: list[int] = []
     course: list[tuple[float, float, float, float]] = []
-    elapsed = 0.0
-    failed: Segment | None = None
-    failed_at = None
-    k = 0
+    units: dict[tuple, _Unit] = {}
+    first_replay: dict[tuple, _Place] = {}     # where a unit was first played again
+    coupled_until = -math.inf                   # no replays before this time (seconds)
+    failed_at: float | None = None
 
-    def sample(t: float, capacity: np.ndarray | None = None) -> None:
-        s = strength_left(scene, acting.capacity if capacity is None else capacity)
+    def sample(t: float, capacity: np.ndarray) -> None:
+        s = strength_left(scene, capacity)
         course.append((t, s.shoulder, s.elbow, s.wrist))
 
-    spare = copy_state(scene, home.state)      # the state before a press, for fatigue_failed
-
-    def simulated(steps: list[Step]) -> list[Segment]:
-        """``steps`` simulated from ``state`` (stops at a failed press; sets failed_at)."""
-        nonlocal failed_at
+    def simulated(steps: list[Step], start: float) -> tuple[list[Segment], float | None]:
+        """``steps`` simulated from ``state``; stops at a failed press and says when it
+        began if fatigue made it fail (seconds from the start of the task)."""
         out = []
         for step in steps:
             probe = task.acting and not step.is_rest
@@ -560,19 +579,61 @@ def run_long(scene: Scene, controller: Controller, layout: Layout, task: Task,
             if not out[-1].pressed:
                 if probe and fatigue_failed(scene, controller, spare, layout, task, step, seed,
                                             home):
-                    failed_at = elapsed + sum(x.steps for x in out[:-1]) * CONTROL_DT
+                    return out, start + sum(x.steps for x in out[:-1]) * CONTROL_DT
                 break
-        return out
+        return out, None
 
-    sample(0.0)
-    next_sample = COURSE_DT
-    resume: SimState | None = None
-    while failed is None:
-        seq = sequences[k % len(sequences)]
-        plan: list[tuple[tuple, list[Step]]] = []
-        if k > 0:
+    sample(0.0, acting.capacity)
+    place = _Place(0, 0.0, 0.0, task.break_every_s if task.break_every_s > 0 else math.inf,
+                   COURSE_DT, acting.state, copy_state(scene, home.state), 0, 1)
+    while True:
+        if place.rest_s > 0:
+            key = ("rest", (place.k - 1) % len(sequences), place.rest_s)
+            steps = [Step(-1, place.rest_s)]
+        else:
+            key = ("sequence", place.k % len(sequences))
+            steps = [Step(b) for b in sequences[place.k % len(sequences)]]
+        segs = None
+        if (fast and key in units and place.elapsed >= coupled_until
+                and units[key].plays < replays):
+            segs = _replayed(units[key], acting, OVERDRAW_TOL)
+            if segs is not None:
+                units[key].plays += 1
+                first_replay.setdefault(key, place)
+                end = units[key].end
+        if segs is None:
+            copy_state(scene, place.state, segment=len(segments), into=state)
+            segs, fatigue_at = simulated(steps, place.elapsed)
+            back = first_replay.get(key) if fatigue_at is not None else None
+            if back is not None and place.elapsed >= coupled_until:
+                # Fatigue stopped a press that was played again before: go back to where
+                # it was first played again and simulate every unit until past this press.
+                coupled_until = fatigue_at + CONTROL_DT * sum(s.steps for s in segs)
+                acting.state = back.fatigue
+                del segments[back.n_segments:], course[back.n_course:]
+                first_replay.clear()
+                place = back
+                continue
+            failed_at = fatigue_at
+            end = copy_state(scene, state)
+            if fast and all(x.pressed for x in segs):
+                units[key] = _Unit(segs, end)
+                first_replay.pop(key, None)
+        elapsed, next_sample = place.elapsed, place.next_sample
+        for seg in segs:
+            segments.append(seg)
+            start, elapsed = elapsed, elapsed + seg.steps * CONTROL_DT
+            while elapsed >= next_sample:   # the capacities at that step of the segment
+                at = int(round((next_sample - start) / CONTROL_DT)) - 1
+                sample(next_sample, 1.0 - seg.MF[min(seg.steps - 1, max(0, at))])
+                next_sample += COURSE_DT
+        if not segs[-1].pressed:
+            break
+        k, rest, next_break = place.k, 0.0, place.next_break
+        if key[0] == "sequence":
+            k += 1
             if not task.is_long and k % len(sequences) == 0:
-                break                        # one pass of the sequences
+                break                                   # one pass of the sequences
             if task.is_long and elapsed >= duration:
                 break
             rest = task.rest_s
@@ -580,41 +641,16 @@ def run_long(scene: Scene, controller: Controller, layout: Layout, task: Task,
                 rest = task.break_s
                 while next_break <= elapsed:
                     next_break += task.break_every_s
-            if rest > 0:
-                plan.append((("rest", (k - 1) % len(sequences), rest), [Step(-1, rest)]))
-        plan.append((("sequence", k % len(sequences)), [Step(b) for b in seq]))
-        for key, steps in plan:
-            segs = _replayed(units[key], acting, FAST_TOL) if fast and key in units else None
-            if segs is None:
-                if resume is not None:             # where the last replayed movement left it
-                    copy_state(scene, resume, into=state)
-                    resume = None
-                state.segment = len(segments)      # the noise of this point of the task
-                cap = acting.capacity.copy()
-                segs = simulated(steps)
-                if fast and all(x.pressed for x in segs):
-                    units[key] = _Unit(segs, cap, copy_state(scene, state))
-            else:
-                resume = units[key].end
-            for seg in segs:
-                segments.append(seg)
-                if not seg.is_rest:
-                    asked.append(seg.button)
-                start, elapsed = elapsed, elapsed + seg.steps * CONTROL_DT
-                while elapsed >= next_sample:   # the capacities at that step of the segment
-                    at = int(round((next_sample - start) / CONTROL_DT)) - 1
-                    sample(next_sample, 1.0 - seg.MF[min(seg.steps - 1, max(0, at))])
-                    next_sample += COURSE_DT
-            if not segs[-1].pressed:
-                failed = segs[-1]
-                break
-        k += 1
-    if not course or course[-1][0] < elapsed:
-        sample(elapsed)
+        place = _Place(k, rest, elapsed, next_break, next_sample, acting.state, end,
+                       len(segments), len(course))
+    if course[-1][0] < elapsed:
+        sample(elapsed, acting.capacity)
+    failed = segments[-1] if not segments[-1].pressed else None
     out = gave_out(scene, failed) if failed_at is not None else ()
     endurance = Endurance(endurance_s=failed_at, gave_out=out,
                           strength_left=strength_left(scene, acting.capacity),
                           course=tuple(course), duration_s=elapsed)
-    rollout = Rollout(layout, task.name, tuple(asked), seed, controller.name, segments)
+    asked = tuple(s.button for s in segments if not s.is_rest)
+    rollout = Rollout(layout, task.name, asked, seed, controller.name, segments)
     rollout.endurance = endurance
     return rollout
