@@ -6,7 +6,9 @@ sequence simulated once is played again with 3CC-r advanced over its activations
 capacities have moved (``'fast'``, the default; ``studio.sim.simulate.run_long``).
 Pass bands, stated in the endurance issue before any run: endurance within 2 % or one
 cycle (one pass of the sequences) where either gives out, strength left within 1
-percentage point in every region and for the weakest muscle.
+percentage point in every region and for the weakest muscle. Where the arm gives out,
+the coupled simulation is run on three more seeds too: how far its own motor noise moves
+endurance.
 
     python scripts/fast_vs_coupled.py [--quick] [--replays R] [--json]
 
@@ -78,6 +80,15 @@ def compare(design, person, cells, minutes, rest, seed=0, replays=REPLAYS) -> di
         diff_e = abs(fe - ce)
         ok_e = diff_e <= max(ENDURANCE_REL * ce, cycle_s)
     diff_s = max(abs(f["strength_left"][k] - c["strength_left"][k]) for k in REGIONS)
+    if ce is not None or fe is not None:
+        # Where the arm gives out, how far the coupled simulation's own seeds move it (context
+        # for the band, which stays as stated: against seed 0).
+        task = replace(base, scheme="coupled")
+        scene = scene_for(task, person)
+        user = get_user("planner", scene)
+        out["coupled_other_seeds"] = [
+            run_long(scene, user, Layout(cells, task.canvas), task, seed + k).endurance.endurance_s
+            for k in (1, 2, 3)]
     out.update(cycle_s=cycle_s, endurance_diff_s=diff_e, endurance_ok=ok_e,
                strength_diff=diff_s, strength_ok=diff_s <= STRENGTH_PP,
                speedup=c["wall_s"] / f["wall_s"])

@@ -776,9 +776,12 @@ def render_fast_scheme(d: dict) -> dict[str, str]:
         return "lasted" if x is None else f"{x:.0f} s"
 
     for c in d["cases"]:
+        seeds = c.get("coupled_other_seeds")
+        other = f"; coupled, seeds 1-3: {' / '.join(end(x) for x in seeds)}" if seeds else ""
         rows.append(f"| {c['person']} | {','.join(map(str, c['layout']))} | {c['minutes']:g} | "
                     f"{c['rest_s']:g} s | {end(c['coupled']['endurance_s'])} / "
-                    f"{end(c['fast']['endurance_s'])} ({'ok' if c['endurance_ok'] else 'out'}) | "
+                    f"{end(c['fast']['endurance_s'])} ({'ok' if c['endurance_ok'] else 'out'}"
+                    f"{other}) | "
                     f"{c['strength_diff'] * 100:.2f} pp ({'ok' if c['strength_ok'] else 'out'}) | "
                     f"{c['speedup']:.1f}x |")
     n = len(d["cases"])

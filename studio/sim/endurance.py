@@ -45,15 +45,13 @@ from studio.sim.scene import Scene
 
 COURSE_DT = 10.0          # seconds between samples of strength left over a long task
 BOUND_TOL = 0.02          # a muscle within this of its capacity is held at its bound
-#: The fast scheme plays a rest or sequence again, each activation clipped to what is left of
-#: its muscle, until the movement would need more than this beyond what is left of a muscle
-#: (fraction of maximum): then it is simulated again (``simulate.run_long``).
-OVERDRAW_TOL = 0.02
-#: ... and at most this many times in a row: then it is simulated again, with the motor noise
+GAVE_OUT_SHARE = 0.5      # ... for at least this share of the failed press: it gave out
+#: The fast scheme plays a rest or sequence again while its bounds stay slack (every
+#: activation more than BOUND_TOL below what is left of its muscle: ``simulate.run_long``)
+#: ... at most this many times in a row: then it is simulated again, with the motor noise
 #: of that point of the task. One noise draw's movement costs more or less than the average
 #: one; played again too often, it carries its draw over minutes (``docs/endurance.md``).
 REPLAYS = 2
-GAVE_OUT_SHARE = 0.5      # ... for at least this share of the failed press: it gave out
 
 
 @dataclass(frozen=True)

@@ -39,7 +39,6 @@ from studio.sim import fatigue
 from studio.sim.endurance import (
     BOUND_TOL,
     COURSE_DT,
-    OVERDRAW_TOL,
     REPLAYS,
     Endurance,
     fatigue_params,
@@ -495,21 +494,19 @@ class _Unit:
     plays: int = 0
 
 
-def _replayed(unit: _Unit, acting: Acting, tol: float) -> list[Segment] | None:
+def _replayed(unit: _Unit, acting: Acting) -> list[Segment] | None:
     """``unit``'s movement again, with 3CC-r advanced over its activations from ``acting``'s
-    state (which it advances), each activation clipped to what is left of its muscle: the
-    segments, or None (``acting`` untouched) where the movement would need more than
-    ``tol`` beyond what is left of a muscle (there the bounds change the movement: it is
-    simulated again). Capacities act only through the bounds, so a movement whose bounds
-    do not bind is the one the physics would make; one noise draw is played again."""
+    state (which it advances): the segments, or None (``acting`` untouched) where an
+    activation would come within BOUND_TOL of what is left of its muscle. Capacities act
+    on the planner only through the bounds, so while no bound binds the movement is the one
+    the physics would make again (its noise draw played again); where one binds, the
+    movement changes and the press may fail: it is simulated again."""
     state, out = acting.state, []
     for seg in unit.segments:
-        capacity = 1.0 - state.MF
-        if np.max(seg.activation - capacity) > tol:
+        trace = fatigue.run(seg.activation, CONTROL_DT, state, acting.params)
+        if np.any(seg.activation > 1.0 - trace.MF - BOUND_TOL):
             return None
-        load = np.minimum(seg.activation, capacity)
-        trace = fatigue.run(load, CONTROL_DT, state, acting.params)
-        out.append(replace(seg, activation=load, c_eff=trace.c_eff, MF=trace.MF, MA=trace.MA))
+        out.append(replace(seg, c_eff=trace.c_eff, MF=trace.MF, MA=trace.MA))
         state = trace.final
     acting.state = state
     return out
@@ -539,9 +536,9 @@ def run_long(scene: Scene, controller: Controller, layout: Layout, task: Task,
     simulated with 3CC-r stepped inline (see ``studio.sim.endurance``), or, with the
     ``fast`` scheme (``Task.scheme``, the default for long tasks), a rest or sequence already
     simulated is played again with 3CC-r advanced over its activations (``_replayed``), at
-    most ``replays`` times in a row and until the movement would need more than
-    ``OVERDRAW_TOL`` beyond what is left of a muscle: then it is simulated again, from the
-    state, the capacities and with the noise of that point of the task. A press that fails for fatigue in the fast scheme, after
+    most ``replays`` times in a row and while no activation comes within ``BOUND_TOL`` of
+    what is left of its muscle: then it is simulated again, from the state, the capacities
+    and with the noise of that point of the task. A press that fails for fatigue in the fast scheme, after
     its sequence was played again, sends the task back to where it was first played
     again since it was last simulated, and from there every unit is simulated until past
     the failed press, so endurance is found with the coupled simulation's resolution.
@@ -596,7 +593,7 @@ def run_long(scene: Scene, controller: Controller, layout: Layout, task: Task,
         segs = None
         if (fast and key in units and place.elapsed >= coupled_until
                 and units[key].plays < replays):
-            segs = _replayed(units[key], acting, OVERDRAW_TOL)
+            segs = _replayed(units[key], acting)
             if segs is not None:
                 units[key].plays += 1
                 first_replay.setdefault(key, place)
