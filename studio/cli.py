@@ -147,6 +147,17 @@ def build_parser() -> argparse.ArgumentParser:
     add_executor_arguments(pl)
     pl.add_argument("--json", action="store_true")
 
+    x = _sub(sub, "export", "write a layout for a game engine: glTF 2.0 binary (.glb: the "
+             "canvas and each button as named meshes, metres, origin at the eye point, +X "
+             "right, +Y up, -Z ahead) or the studio's layout JSON (.json)")
+    x.add_argument("--layout", required=True, help="comma-separated cells in button order")
+    _design_arg(x)
+    x.add_argument("--task", default=None, help="three | five (the method's designs; default three)")
+    x.add_argument("--name", default="layout", help="the layout's name in the file")
+    x.add_argument("--out", type=_export_path, required=True, metavar="FILE",
+                   help="panel.glb (glTF 2.0 binary) or layout.json (the Sessions tab's JSON)")
+    x.add_argument("--json", action="store_true")
+
     t = _sub(sub, "train-motion", "train the RL motion agent (PPO)")
     steps = cliargs.int_range(1, cliargs.STEPS_MAX)
     t.add_argument("--steps", type=steps, default=None, help="PPO control steps")
@@ -199,6 +210,22 @@ def _sections(text: str) -> tuple[str, ...]:
             f"{(bad or [text])[0]!r} is not a section; expected one or more of "
             + ", ".join(BENCH_SECTIONS))
     return names
+
+
+EXPORT_SUFFIXES = (".glb", ".json")
+
+
+def _export_path(text: str) -> str:
+    """An argparse type: a writable .glb or .json file name."""
+    problem = cliargs.output_problem(text)
+    if problem is not None:
+        raise argparse.ArgumentTypeError(problem)
+    suffix = Path(text).suffix.lower()
+    if suffix not in EXPORT_SUFFIXES:
+        raise argparse.ArgumentTypeError(
+            f"{text!r} " + (f"ends in {suffix}" if suffix else "has no suffix")
+            + "; expected a .glb (glTF 2.0 binary) or .json (layout JSON) file name")
+    return text
 
 
 def _effort_arg(p: argparse.ArgumentParser, lead: str = "") -> None:
@@ -412,6 +439,46 @@ def cmd_design(args):
             f"wrote {path}; edit it, then: python -m studio design check {path}")
 
 
+def cmd_export(args):
+    """`export`: the layout as .glb (``studio.design.export_glb``) or the layout JSON."""
+    from studio.design.export_glb import FRAME, layout_glb, panel_pose
+    from studio.design.space import LayoutSpace
+
+    design = design_of(args)
+    cells = LayoutSpace(design).parse(args.layout)
+    out = Path(args.out)
+    if out.suffix.lower() == ".glb":
+        data = layout_glb(cells, design, args.name)
+        kind = "glTF 2.0 binary"
+    else:
+        from studio.app.sessions import export_text
+        from studio.design.geometry import Layout
+        data = export_text(Layout.of(cells, design.canvas), design, args.name).encode("utf-8")
+        kind = "layout JSON"
+    try:
+        out.write_bytes(data)
+    except OSError as exc:
+        raise StudioError(f"--out {args.out!r} cannot be written ({exc.strerror}); expected a "
+                          "writable file") from None
+    pose = panel_pose(cells, design)
+    c = pose.canvas_centre
+    lines = [f"wrote {out} ({kind}, {len(data):,} bytes): layout {','.join(map(str, cells))} "
+             f"of design {design.name!r}"]
+    if kind.startswith("glTF"):
+        lines.append(f"frame: {FRAME}")
+        lines.append(f"  canvas {pose.width:.3f} x {pose.height:.3f} m, centre ({c[0]:+.3f}, "
+                     f"{c[1]:+.3f}, {c[2]:+.3f}) m, tilt {design.canvas.tilt:g} deg")
+        lines += [f"  {b.name} (cell {b.cell}, {b.size:.3f} m): ({b.position[0]:+.3f}, "
+                  f"{b.position[1]:+.3f}, {b.position[2]:+.3f}) m" for b in pose.buttons]
+    payload = {"out": str(out), "format": "glb" if kind.startswith("glTF") else "json",
+               "bytes": len(data), "layout": list(cells), "design": design.ident(),
+               "frame": FRAME, "canvas": {"width_m": pose.width, "height_m": pose.height,
+                                          "centre_m": list(c), "tilt_deg": design.canvas.tilt},
+               "buttons": [{"name": b.name, "cell": b.cell, "size_m": b.size,
+                            "position_m": list(b.position)} for b in pose.buttons]}
+    return payload, "\n".join(lines)
+
+
 def cmd_optimize(args):
     from studio.optimize import cli_optimize
     return cli_optimize(args)
@@ -451,7 +518,7 @@ def cmd_serve(args) -> int:
 
 
 COMMANDS = {"serve": cmd_serve, "evaluate": cmd_evaluate, "optimize": cmd_optimize,
-            "compare": cmd_compare, "costmap": cmd_costmap, "placement": cmd_placement, "train-motion": cmd_train_motion,
+            "compare": cmd_compare, "costmap": cmd_costmap, "placement": cmd_placement, "export": cmd_export, "train-motion": cmd_train_motion,
             "bench": cmd_bench, "design": cmd_design, "validate": cmd_validate,
             **_BUDGET_COMMANDS}
 
