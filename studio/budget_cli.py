@@ -92,10 +92,26 @@ def _design(args):
                           placement=getattr(args, "placement", None))
 
 
-def check_text(result) -> str:
-    """What `check` prints: a header, one line per budget, and the verdict."""
+def baseline_verdict(result, names: tuple[str, str] | None = None):
+    """The layout against its baseline in words (``studio.evaluate.verdict``; two-sided
+    Wilcoxon over the paired values the baseline budget tests), or None without one."""
+    from studio.evaluate.verdict import verdict
+
+    if result.baseline is None:
+        return None
+    a, b = names or (",".join(map(str, result.layout.layout)),
+                     ",".join(map(str, result.baseline.layout)))
+    several = len(result.layout.people) > 1
+    return verdict(result.layout.paired_sample, result.baseline.paired_sample, a, b,
+                   p_note="two-sided", unit="person x seed block" if several else "trial",
+                   alpha=result.budgets.alpha)
+
+
+def check_text(result, names: tuple[str, str] | None = None) -> str:
+    """What `check` prints: a header, one line per budget, the verdict against the baseline
+    in words (names: the layout's and the baseline's, default their cells), and the outcome."""
     first, last = result.seeds
-    lay = ",".join(map(str, result.layout.layout))
+    lay = names[0] if names else ",".join(map(str, result.layout.layout))
     lines = [f"check layout {lay} (design {result.design.name}, {result.user} user, "
              f"{result.trials} trials, seeds {first}-{last})"]
     pop = result.layout
@@ -106,6 +122,9 @@ def check_text(result) -> str:
         lines.append(f"  population: mean F {pop.mean:.3f} (share-weighted), worst-off "
                      f"{pop.worst.person.name!r} {pop.worst.evaluation.mean:.3f}")
     lines += [f"{'PASS' if r.passed else 'FAIL'} {r.name}: {r.message}" for r in result.results]
+    v = baseline_verdict(result, names)
+    if v is not None:
+        lines.append(f"in words: {v.sentence()}")
     if result.passed:
         lines.append(f"ok: all {len(result.results)} budget(s) hold (wall {result.wall_s:.1f} s)")
     else:
@@ -119,6 +138,7 @@ def cmd_check(args) -> tuple[dict, str, int]:
     from studio.evaluate.budget import ALPHA, Budgets, check_layout, check_request
     from studio.evaluate.population import distinct_bodies
     from studio.evaluate.store import Store
+    from studio.evaluate.verdict import layout_names
     from studio.junit import check_writable, junit_xml
     from studio.progress import Progress
 
@@ -134,6 +154,8 @@ def cmd_check(args) -> tuple[dict, str, int]:
     junit = check_writable(args.junit) if args.junit else None
     store = Store()
     try:
+        names = tuple(layout_names([layout] + ([baseline] if baseline is not None else []),
+                                   design, store))
         n = args.trials * (2 if baseline is not None else 1) * len(distinct_bodies(design))
         with executor_from_args(args) as executor, \
                 Progress("check", total=n, unit="trial") as bar:
@@ -142,8 +164,13 @@ def cmd_check(args) -> tuple[dict, str, int]:
                                   progress=bar.update_to, executor=executor)
     finally:
         store.close()
-    text = check_text(result)
+    text = check_text(result, names if baseline is not None else None)
     payload = result.to_json()
+    v = baseline_verdict(result, names if baseline is not None else None)
+    if v is not None:
+        payload["verdict"] = {"a": v.a, "b": v.b, "percent": v.percent,
+                              "ci95_percent": list(v.ci) if v.ci else None, "p": v.p,
+                              "n": v.n, "sentence": v.sentence()}
     if junit is not None:
         junit.write_text(junit_xml(result, text), encoding="utf-8")
         payload["junit"] = str(junit)
@@ -153,6 +180,7 @@ def cmd_check(args) -> tuple[dict, str, int]:
 
 def cmd_report(args) -> tuple[dict, str]:
     from studio.evaluate.store import Store
+    from studio.evaluate.verdict import layout_names
     from studio.progress import Progress
     from studio.report import check_out_path, check_request, command_line, write_report
 
@@ -162,21 +190,24 @@ def cmd_report(args) -> tuple[dict, str]:
                                   args.objective)
     store = Store()
     try:
+        names = layout_names(layouts, design, store)
         with executor_from_args(args) as executor, Progress("report", unit="step") as bar:
             rep, out, size = write_report(
                 args.out, layouts, design=design, user=args.user, trials=args.trials,
                 seed=args.seed, costmap_trials=args.costmap_trials, store=store,
                 command=command_line(), progress=bar.update_to, objective=args.objective,
-                executor=executor)
+                executor=executor, names=names)
     finally:
         store.close()
     payload = {"out": str(out), "bytes": size, **rep.summary_json()}
     best = rep.evaluations[rep.best]
     what = ("lowest mean F" if rep.objective == "mean" or len(design.people) == 1
             else "lowest worst-off person's F")
+    verdicts = rep.comparison.verdicts(rep.names) if rep.comparison is not None else []
     return payload, (f"report written to {out} ({size / 1e6:.1f} MB, {len(layouts)} "
                      f"layout(s), {rep.trials} trials each); {what}: "
-                     f"{','.join(map(str, best.layout))} ({best.mean:.3f}); wall {rep.wall_s:.1f} s")
+                     f"{rep.names[rep.best]} ({best.mean:.3f}); wall {rep.wall_s:.1f} s"
+                     + "".join(f"\n  {v.sentence()}" for v in verdicts))
 
 
 COMMANDS = {"check": cmd_check, "report": cmd_report}

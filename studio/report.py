@@ -125,7 +125,7 @@ class Report:
                 "trials": self.trials, "seed": self.seed, "costmap_trials": self.costmap_trials,
                 "objective": self.objective, "people": [p.name for p in self.design.people],
                 "layouts": layouts,
-                "comparison": self.comparison.to_json() if self.comparison else None,
+                "comparison": self.comparison.to_json(self.names) if self.comparison else None,
                 "costmap": {"cells": [asdict(c) for c in self.costmap],
                             **(self.costmaps.summary_json() if self.several_people else {})},
                 "sections": list(SECTIONS), "wall_s": self.wall_s}
@@ -302,19 +302,8 @@ def _section_summary(rep: Report) -> str:
              + ", ".join(f"{_e(n)} {e.mean:.3f}" for j, (n, e) in enumerate(zip(rep.names, evs))
                          if j != best) + ".</p>"]
     if rep.comparison is not None:
-        sig, not_sig = [], []
-        for t in rep.comparison.pairs:
-            if best not in (t.a, t.b):
-                continue
-            other = t.b if t.a == best else t.a
-            entry = f"{_e(rep.names[other])} (Holm p {_e(_p_eq(t.p_holm))})"
-            (sig if t.p_holm is not None and t.p_holm < rep.comparison.alpha else not_sig).append(entry)
-        if sig:
-            lines.append(f"<p>Paired Wilcoxon, Holm-corrected at {rep.comparison.alpha:g}: "
-                         f"significantly less tiring than {', '.join(sig)}.</p>")
-        if not_sig:
-            lines.append(f"<p>Not significantly different from {', '.join(not_sig)}: more "
-                         "trials may separate them.</p>")
+        lines.append('<p class="verdict">In words: ' + "; ".join(
+            _e(v.sentence()) for v in rep.comparison.verdicts(rep.names)) + ".</p>")
     return "".join(lines)
 
 

@@ -46,6 +46,7 @@ from studio.evaluate.population import (
 )
 from studio.evaluate.stats import FriedmanResult, PairTest, friedman, wilcoxon_pairs
 from studio.evaluate.store import Store
+from studio.evaluate.verdict import Verdict, layout_names, verdict
 
 ALPHA = 0.05
 
@@ -91,7 +92,33 @@ class Comparison:
     def layouts(self) -> tuple[tuple[int, ...], ...]:
         return tuple(e.layout for e in self.evaluations)
 
-    def to_json(self) -> dict:
+    @property
+    def best(self) -> int:
+        """Index of the best layout: the lowest F (the highest where higher is better)."""
+        sign = -1.0 if self.effort_model in HIGHER_IS_BETTER else 1.0
+        return min(range(len(self.evaluations)), key=lambda j: sign * self.evaluations[j].mean)
+
+    def verdicts(self, names: Sequence[str] | None = None) -> list[Verdict]:
+        """The best layout against each other layout in words (``studio.evaluate.verdict``):
+        the percentage and its bootstrap CI over the paired values the tests use, and the
+        pair's Wilcoxon p, Holm-corrected when there are several pairs. names: one per
+        layout (default: the cells)."""
+        names = list(names) if names else [",".join(map(str, e.layout)) for e in self.evaluations]
+        best, samples = self.best, self.samples
+        unit = "person x seed block" if self.several_people else "trial"
+        out = []
+        for t in self.pairs:
+            if best not in (t.a, t.b):
+                continue
+            other = t.b if t.a == best else t.a
+            holm = len(self.pairs) > 1
+            out.append(verdict(samples[best], samples[other], names[best], names[other],
+                               self.effort_model, p=t.p_holm if holm else t.p,
+                               p_note="Holm-corrected" if holm else "", unit=unit,
+                               alpha=self.alpha))
+        return out
+
+    def to_json(self, names: Sequence[str] | None = None) -> dict:
         lay = [list(e.layout) for e in self.evaluations]
         layouts = [{"layout": list(e.layout),
                     "effort": {"mean": e.mean, "std": e.std, "per_trial": list(e.per_trial)},
@@ -118,12 +145,17 @@ class Comparison:
                           "p_holm": t.p_holm, "mean_diff": t.mean_diff,
                           "significant": t.p_holm is not None and t.p_holm < self.alpha,
                           "note": t.note} for t in self.pairs],
+            "verdicts": [{"a": v.a, "b": v.b, "percent": v.percent,
+                          "ci95_percent": list(v.ci) if v.ci else None, "p": v.p, "n": v.n,
+                          "sentence": v.sentence()} for v in self.verdicts(names)],
             "store_hits": self.store_hits, "wall_s": self.wall_s,
         }
 
-    def table(self) -> str:
-        """A plain-text table in the manner of the method's Table 3.1 (simulated part)."""
-        names = [",".join(map(str, e.layout)) for e in self.evaluations]
+    def table(self, names: Sequence[str] | None = None) -> str:
+        """A plain-text table in the manner of the method's Table 3.1 (simulated part), then
+        the verdict in words. names: one per layout (default: the cells)."""
+        given = list(names) if names else None
+        names = given or [",".join(map(str, e.layout)) for e in self.evaluations]
         w = max(8, *(len(n) for n in names))
         last = self.seed + self.trials - 1
         lines = [f"Effort F ({effort_label(self.effort_model)}) over {self.trials} paired trials "
@@ -171,6 +203,8 @@ class Comparison:
         if floor >= self.alpha:
             lines.append(f"(with {n} paired values the smallest possible Wilcoxon p is "
                          f"{floor:.4f}; run more trials for a pair to reach {self.alpha:g})")
+        lines += ["", "Verdict (the best layout against each other one):"]
+        lines += [f"  {v.sentence()}" for v in self.verdicts(given)]
         return "\n".join(lines)
 
 
@@ -328,6 +362,7 @@ def cli_compare(args) -> tuple[dict, str]:
     store = Store()   # sessions/studio.sqlite, or $STUDIO_SESSIONS/studio.sqlite
     n = len(layouts) * args.trials * len(distinct_bodies(design))
     try:
+        names = layout_names(layouts, design, store)
         with executor_from_args(args) as executor, \
                 Progress("compare", total=n, unit="trial") as bar:
             result = compare_layouts(layouts, user=args.user, task=design, trials=args.trials,
@@ -336,11 +371,11 @@ def cli_compare(args) -> tuple[dict, str]:
                                      objective=objective, executor=executor)
     finally:
         store.close()
-    text = result.table()
+    text = result.table(names)
     if png is not None:
         box_plot_png(result, png)
         text += f"\n\nbox plot written to {png}"
-    payload = result.to_json()
+    payload = result.to_json(names)
     if png is not None:
         payload["png"] = str(png)
     total = n
