@@ -285,7 +285,7 @@ def cli_optimize(args) -> tuple[dict, str]:
                 result = run_optimization(config, progress=progress, store=store,
                                           executor=executor)
             payload = {**result.to_json(), "design": design.ident()}
-            text = describe(result)
+            text = describe(result, design.button_names)
             if len(design.people) > 1 and result.best_layout is not None:
                 # Every person on the best layout, on the run's trial seeds (stored: free).
                 pop = evaluate_population(result.best_layout, design, config.user,
@@ -313,30 +313,44 @@ def _open_store():
     return Store()
 
 
-def describe(result: OptimizeResult) -> str:
-    """A few readable lines about a result."""
+def count(n: int, noun: str, plural: str | None = None) -> str:
+    """'1 evaluation', '4,896 evaluations' (plural: when it is not noun + 's')."""
+    return f"{n:,} {noun if n == 1 else plural or noun + 's'}"
+
+
+def named_layout(cells, button_names=None) -> str:
+    """'21,28,22,23 (ok 21, cancel 28, menu 22, back 23)': the cells, then each button's
+    name and cell (just the cells without names)."""
+    text = ",".join(map(str, cells))
+    if not button_names or len(button_names) != len(cells):
+        return text
+    return f"{text} (" + ", ".join(f"{n} {c}" for n, c in zip(button_names, cells)) + ")"
+
+
+def describe(result: OptimizeResult, button_names=None) -> str:
+    """A few readable lines about a result (button_names: the design's, in layout order)."""
     x = result.extra
     design = x.get("design") or {}
     head = (f"{result.method}: design {design.get('name', '?')!r} ({x.get('buttons', '?')} "
             f"buttons, {x.get('feasible_layouts', 0):,} feasible layouts), "
-            f"{x.get('user', '?')} user, {x.get('trials', 1)} trial(s) per layout, "
+            f"{x.get('user', '?')} user, {count(x.get('trials', 1), 'trial')} per layout, "
             f"seed {x.get('seed', 0)}")
     if result.best_layout is None:
         return head + "\nno layout was evaluated" + (" (cancelled)" if result.cancelled else "")
     best = "best layout scored" if result.method == "rl" else "best layout"
     hits = int(x.get("store_hits", 0))
     lines = [head,
-             f"{best} {','.join(map(str, result.best_layout))}: "
+             f"{best} {named_layout(result.best_layout, button_names)}: "
              + (f"F = {result.best_effort:.4f} (lower is better)"
                 if x.get("effort", "3cc-r") == "3cc-r" else
                 f"{result.best_effort:.4f}, {MEASURES[x['effort']]}"),
-             f"{result.evaluations} evaluations (distinct layouts): "
-             f"{result.evaluations - hits} simulated, {hits} read from the store; "
+             f"{count(result.evaluations, 'evaluation')} (distinct layouts): "
+             f"{result.evaluations - hits:,} simulated, {hits:,} read from the store; "
              f"{result.wall_s:.1f} s wall (simulation {x.get('simulation_s', 0.0):.1f} s)"]
     if "weighted_effort" in x:
         lines.append(f"frequency-weighted effort sum(pi_i F_i) = {x['weighted_effort']:.4f}")
     if result.method == "bo":
-        lines.append(f"Ax: {x.get('ax_trials')} Ax trials ({x.get('invalid_trials')} with a repeated "
+        lines.append(f"Ax: {count(x.get('ax_trials') or 0, 'Ax trial')} ({x.get('invalid_trials')} with a repeated "
                      f"cell, {x.get('repeated_trials')} repeats), "
                      f"{x.get('ax_seconds', 0.0):.1f} s in Ax")
     if result.method == "rl":
@@ -349,10 +363,11 @@ def describe(result: OptimizeResult) -> str:
                  else f"F = {pe:.4f}" + (", scored after the run" if x.get("policy_scored_after")
                                         else ""))
             lines.append(f"trained policy's layout (its greedy action) "
-                         f"{','.join(map(str, x['policy_layout']))}: {f}")
+                         f"{named_layout(x['policy_layout'], button_names)}: {f}")
     if result.method == "heuristic":
-        lines.append(f"start {','.join(map(str, x['start_layout']))} from the cost map "
-                     f"({x['costmap_rollouts']} single presses), {x['restarts']} restarts")
+        lines.append(f"start {named_layout(x['start_layout'], button_names)} from the cost "
+                     f"map ({count(x['costmap_rollouts'], 'single press', 'single presses')}), "
+                     f"{count(x['restarts'], 'restart')}")
     if result.cancelled:
         lines.append("cancelled: best so far")
     return "\n".join(lines)
