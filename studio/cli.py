@@ -21,6 +21,7 @@ import json
 import os
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 from studio import cliargs
@@ -329,13 +330,21 @@ def cmd_evaluate(args):
     from studio.evaluate.evaluation import check_request, endurance_lines
     from studio.evaluate.population import evaluate_population
 
+    from studio.evaluate.population import distinct_bodies
+    from studio.progress import Progress
+
     design = design_of(args)
     layout, _, _ = check_request(args.layout, design, args.trials, args.effort)
-    with executor_from_args(args) as executor:
+    with executor_from_args(args) as executor, \
+            Progress("evaluate", total=args.trials * len(distinct_bodies(design)),
+                     unit="trial") as bar:
+        t0 = time.perf_counter()
         pop = evaluate_population(layout.cells, design, user=args.user, trials=args.trials,
-                                  seed=args.seed, effort_model=args.effort, executor=executor)
+                                  seed=args.seed, effort_model=args.effort,
+                                  progress=bar.update_to, executor=executor)
+        wall = time.perf_counter() - t0          # what the designer waited, people and all
     several = len(design.people) > 1
-    r = pop.reduced(args.objective)
+    r = replace(pop.reduced(args.objective), wall_s=wall)
     measure = {"endurance": "endurance (s)", "strength-left": "strength left (fraction)"}.get(
         r.effort_model, "effort F")
     what = (("population " if several else "") + measure
@@ -356,6 +365,7 @@ def cmd_evaluate(args):
     if several:
         lines += _population_lines(pop, args.objective)
     payload = pop.to_json(args.objective) if several else r.to_json()
+    payload["wall_s"] = wall
     if design.placement:            # a design with [canvas] ranges: where the canvas was
         payload["placement"] = design.placement
         lines.insert(1, "placement " + ", ".join(f"{k} = {v:g} {_PLACEMENT_UNITS[k]}"

@@ -195,9 +195,11 @@ class Population:
     def reduced(self, objective: str = DEFAULT_OBJECTIVE) -> Evaluation:
         """The population as one Evaluation under ``objective`` (see the module docstring).
 
-        wall_s and store_hits count every distinct evaluation behind it."""
+        store_hits counts every distinct evaluation behind it; wall_s is the longest of
+        their wall times (they run in one batch, each carrying the batch's wall time, so
+        their sum would count the batch once per distinct body)."""
         check_objective(objective)
-        wall = sum(e.wall_s for e in self._distinct())
+        wall = max(e.wall_s for e in self._distinct())
         hits = sum(e.store_hits for e in self._distinct())
         evs = [p.evaluation for p in self.people]
         if len(evs) == 1 or objective == "worst":
