@@ -376,10 +376,26 @@ def cmd_evaluate(args):
 _PLACEMENT_UNITS = {"distance": "m", "up": "m", "right": "m", "tilt": "deg"}
 
 
-def _grid_text(cells, canvas) -> list[str]:
-    return ["  ".join(f"{x.effort_mean:6.3f}" if x.effort_mean is not None else "unreach"
-                      for x in cells[r * canvas.cols:(r + 1) * canvas.cols])
-            for r in range(canvas.rows)]
+def _grid_text(cells, canvas, forbidden=()) -> list[str]:
+    """The cost map as text: a header of columns, then one line per row (top, middle,
+    bottom for three rows, else row 0, 1, ...) of 'cell: F'; a forbidden cell's F in
+    brackets, a cell no trial pressed 'unreachable'."""
+    bad = set(forbidden)
+
+    def entry(x) -> str:
+        v = "unreachable" if x.effort_mean is None else f"{x.effort_mean:.3f}"
+        return f"{x.cell:>{len(str(canvas.n_cells - 1))}}: " + (f"[{v}]" if x.cell in bad else v)
+
+    labels = (["top", "middle", "bottom"] if canvas.rows == 3
+              else [f"row {r}" for r in range(canvas.rows)])
+    entries = [entry(x) for x in cells]
+    w = max(len(e) for e in entries) + 2
+    lw = max(len(t) for t in labels) + 2
+    lines = [" " * lw + "".join(f"{'col ' + str(k):<{w}}" for k in range(canvas.cols)).rstrip()]
+    for r in range(canvas.rows):
+        row = entries[r * canvas.cols:(r + 1) * canvas.cols]
+        lines.append(f"{labels[r]:<{lw}}" + "".join(f"{e:<{w}}" for e in row).rstrip())
+    return lines
 
 
 def cmd_costmap(args):
@@ -403,25 +419,31 @@ def cmd_costmap(args):
         wall = time.perf_counter() - t0
     cells = maps.cells
     c = design.canvas
+    forbidden = tuple(sorted(design.constraints.forbidden))
     size = task.button_sizes[0]
     if args.png:
         who = (f", population ({args.objective} over {len(design.people)} people; unreachable "
                "where anyone cannot reach)" if several else "")
         costmap_png(cells, args.png, title=f"Effort per cell, {args.user} user, "
-                    f"{size:.2f} m button{who}", trials=args.trials, seed=args.seed, canvas=c)
+                    f"{size:.2f} m button{who}", trials=args.trials, seed=args.seed, canvas=c,
+                    forbidden=forbidden)
     unreachable = [x.cell for x in cells if x.effort_mean is None]
-    head = (f"effort of one press from rest of a {size:.2f} m button, design "
-            f"{design.name!r} (rows top to bottom, user's left first)")
+    head = (f"effort F of one press from rest of a {size:.2f} m button, design "
+            f"{design.name!r} (F, lower is better; rows top to bottom, the user's left first; "
+            "'cell: F')")
     if several:
         head += (f", population ({args.objective} over {len(design.people)} people; a cell "
                  "anyone cannot reach is unreachable)")
-    lines = [head + ":", *_grid_text(cells, c)]
+    lines = [head + ":", *_grid_text(cells, c, forbidden)]
     if several:
         for pm in maps.people:
             lines += [f"person {pm.person.name!r} (share {pm.share:.2f})"
                       + (f", cannot reach cells {','.join(map(str, pm.unreachable))}"
                          if pm.unreachable else ", reaches every cell") + ":",
-                      *_grid_text(pm.cells, c)]
+                      *_grid_text(pm.cells, c, forbidden)]
+    if forbidden:
+        lines.append(f"[...]: forbidden cell (constraints.forbidden {','.join(map(str, forbidden))}"
+                     "): no button may use it; the value is what a press there would cost")
     lines.append(f"mean success {sum(x.success_rate for x in cells) / n:.0%}"
                  + (f", unreachable cells {','.join(map(str, unreachable))}" if unreachable
                     else "") + f", wall {wall:.2f} s")

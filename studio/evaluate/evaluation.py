@@ -366,42 +366,65 @@ def costmap_people(people: Sequence[Person | None], user: str = "planner", trial
 
 def costmap_png(cells: list[CellCost], path: str, title: str = "Effort per cell",
                 trials: int | None = None, seed: int | None = None,
-                canvas: Canvas = CANVAS) -> None:
-    """A rows x cols heatmap with the mean effort (and success when below 1) in each cell;
-    a cell no trial pressed says "unreachable".
+                canvas: Canvas = CANVAS, forbidden: Sequence[int] = ()) -> None:
+    """``costmap_figure`` written to ``path`` (its title also in the PNG's Title metadata)."""
+    import matplotlib.pyplot as plt
 
-    ``trials`` and ``seed`` (those of ``costmap``) are named in the title and in the PNG's
-    Title metadata."""
-    if trials is not None:
-        title += f", {trials} trial(s) per cell"
-    if seed is not None:
-        title += f", seed {seed}"
+    fig = costmap_figure(cells, title, trials, seed, canvas, forbidden)
+    fig.savefig(path, metadata={"Title": fig.texts[0].get_text().replace("\n", " ")})
+    plt.close(fig)
+
+
+def costmap_figure(cells: list[CellCost], title: str = "Effort per cell",
+                   trials: int | None = None, seed: int | None = None,
+                   canvas: Canvas = CANVAS, forbidden: Sequence[int] = ()):
+    """A rows x cols heatmap (a matplotlib Figure) with each cell's number and mean effort
+    (and success when below 1); a cell no trial pressed says "unreachable", a ``forbidden``
+    cell is hatched and says so (its value is kept: what it would cost).
+
+    ``trials`` and ``seed`` (those of ``costmap``) are named in the title, which is wrapped
+    to the figure's width above the map and its colour bar (constrained layout), so it is
+    never cut at the edges nor drawn into the colour bar."""
+    import textwrap
+
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.patches import Rectangle
 
+    if trials is not None:
+        title += f", {trials} trial{'s' if trials != 1 else ''} per cell"
+    if seed is not None:
+        title += f", seed {seed}"
+    title += " (user's view: left is the user's left; F, lower is better)"
     rows, cols = canvas.rows, canvas.cols
     grid = np.full((rows, cols), np.nan)
     for c in cells:
         if c.effort_mean is not None:
             grid[c.cell // cols, c.cell % cols] = c.effort_mean
-    fig, ax = plt.subplots(figsize=(1.25 * cols + 1.5, 1.2 * rows + 0.6), dpi=120)
+    width_in = 1.25 * cols + 1.5
+    fig, ax = plt.subplots(figsize=(width_in, 1.2 * rows + 1.1), dpi=120, layout="constrained")
     im = ax.imshow(grid, cmap="magma_r")
+    small = cols > 6
+    bad = set(forbidden)
     for c in cells:
         r, k = divmod(c.cell, cols)
         text = f"{c.effort_mean:.2f}" if c.effort_mean is not None else "unreachable"
         if c.success_rate < 1:
             text += f"\n{c.success_rate:.0%} ok"
+        if c.cell in bad:
+            text += "\nforbidden"
+            ax.add_patch(Rectangle((k - 0.5, r - 0.5), 1, 1, fill=False, hatch="///",
+                                   edgecolor="0.5", linewidth=0))
         v = grid[r, k]
         dark = np.isfinite(v) and v > np.nanmean(grid)
         ax.text(k, r, f"{c.cell}\n{text}", ha="center", va="center",
-                fontsize=10 if cols <= 6 else 8,
-                color="white" if dark else "black")
+                fontsize=8 if small else 10, color="white" if dark else "black")
     ax.set_xticks(range(cols), [f"col {k}" for k in range(cols)])
     ax.set_yticks(range(rows), ["top", "middle", "bottom"] if rows == 3 else
                   [f"row {r}" for r in range(rows)])
-    ax.set_title(title + " (user's view; left = user's left)")
-    fig.colorbar(im, ax=ax, label="F (sum of C_eff)")
-    fig.tight_layout()
-    fig.savefig(path, metadata={"Title": title})
-    plt.close(fig)
+    fontsize = 10
+    chars = int(width_in * 72 / (0.55 * fontsize))      # characters that fit the width
+    fig.suptitle("\n".join(textwrap.wrap(title, chars)), fontsize=fontsize)
+    fig.colorbar(im, ax=ax, label="F (sum of C_eff; lower is better)")
+    return fig
