@@ -349,12 +349,14 @@ def cmd_evaluate(args):
         r.effort_model, "effort F")
     what = (("population " if several else "") + measure
             + (f" ({args.objective} over {len(design.people)} people)" if several else ""))
-    lines = [f"layout {layout} (design {design.name!r}, {r.user} user, {r.trials} trials, "
+    lines = [f"layout {layout} (design {design.name!r}, {r.user} user, {r.trials} "
+             f"trial{'s' if r.trials != 1 else ''}, "
              f"seed {r.seed})",
              f"{what} = {r.mean:.3f} ± {r.std:.3f} ({_effort_label(r.effort_model)})"
              + (f", 95% CI of the mean {r.ci95[0]:.3f}-{r.ci95[1]:.3f}" if r.ci95 else "")]
     lines += [f"  button {b.button + 1} {b.name!r} in cell {b.cell:2d}: F_{b.button + 1} = "
               f"{b.mean:.3f}" + (f", {b.time_s:.2f} s per transition" if b.time_s else "")
+              + (_ce_zero() if r.effort_model == "ce" and round(b.mean, 3) == 0 else "")
               for b in r.per_button]
     if r.rest_effort:
         lines.append(f"  rests between sequences: {r.rest_effort:.3f}")
@@ -372,6 +374,12 @@ def cmd_evaluate(args):
                                                  for k, v in design.placement.items()))
     return payload, "\n".join(lines)
 
+
+def _ce_zero() -> str:
+    """Why a Consumed Endurance F_i prints as 0.000 (studio.sim.fatigue.CE_THRESHOLD)."""
+    from studio.sim.fatigue import CE_THRESHOLD
+    return (f"  (the shoulder's load stayed below Consumed Endurance's {CE_THRESHOLD * 100:g} % "
+            "threshold: Rohmert's curve predicts no fatigue there, so CE counts nothing)")
 
 _PLACEMENT_UNITS = {"distance": "m", "up": "m", "right": "m", "tilt": "deg"}
 
