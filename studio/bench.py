@@ -184,7 +184,8 @@ def _hook(key: str, module: str, func: str, label: str, out: dict, lines: list[s
 def run_bench(repeats: int = 5, only: tuple[str, ...] | None = None,
               design: str | None = None) -> tuple[dict, str]:
     """Every section (or the ``only`` ones, in ``SECTIONS`` order), one progress line per
-    section on stderr. Returns (the JSON payload, its text). ``planner_overhead_ratio``
+    section on stderr. Returns (the JSON payload, its text, the exit status: 1 when a
+    section could not be measured, listed in ``failed_sections`` and on stderr, else 0). ``planner_overhead_ratio``
     needs both the physics and the planner sections. design: a design file the
     ``design-4x8`` section times instead of the 4 x 8 examples of docs/designs."""
     from studio.progress import note
@@ -204,19 +205,30 @@ def run_bench(repeats: int = 5, only: tuple[str, ...] | None = None,
         load_design(str(design))            # a bad file fails here, before any section
         out["design_file"] = str(design)
     lines: list[str] = []
+    failed: list[str] = []
     t_all = time.perf_counter()
     for i, name in enumerate(chosen, 1):
         note(f"bench [{i}/{len(chosen)}] {name} ...")
         t0 = time.perf_counter()
+        before = set(out)
         _SECTION_FUNCS[name](repeats, out, lines)
+        errors = [f"{k}: {out[k]['error']}" for k in out if k not in before
+                  and isinstance(out[k], dict) and "error" in out[k]]
+        if errors:
+            failed.append(name)
+            note(f"bench: section {name} failed ({'; '.join(errors)})")
         note(f"bench [{i}/{len(chosen)}] {name}: {time.perf_counter() - t0:.1f} s "
              f"(total {time.perf_counter() - t_all:.0f} s)")
+    out["failed_sections"] = failed
     if "physics_steps_per_s" in out and "planner_trial_s" in out:
         raw_s = out["planner_trial_physics_steps"] / out["physics_steps_per_s"]
         out["planner_overhead_ratio"] = out["planner_trial_s"] / raw_s
         lines.append(f"planner trial = {out['planner_overhead_ratio']:.2f}x raw stepping of its "
                      f"{out['planner_trial_physics_steps']:,} physics steps")
-    return out, "\n".join(lines)
+    if failed:
+        lines.append(f"FAILED: {len(failed)} of {len(chosen)} section(s) could not be measured "
+                     f"({', '.join(failed)}); exit status 1")
+    return out, "\n".join(lines), 1 if failed else 0
 
 
 def _physics(repeats: int, out: dict, lines: list[str]) -> None:

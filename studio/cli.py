@@ -6,6 +6,8 @@ and anything a library prints go to stderr while a command runs (``serve`` aside
 Exit status:
 
 - 0: done (``serve``: also when stopped by Ctrl+C or SIGTERM, a clean stop);
+- 1: ``check``: a budget does not hold; ``bench``: a section could not be measured (its
+  JSON still printed, the section named on stderr and in ``failed_sections``);
 - 2: bad input, with one line on stderr naming the value and what was expected;
   every option is checked before any work starts (output paths included);
 - 130 (Ctrl+C, SIGINT) or 143 (SIGTERM): a command stopped by a signal, i.e. 128 + the
@@ -32,7 +34,8 @@ from studio.cliargs import Parser as _Parser
 from studio.errors import StudioError
 from studio.evaluate.executors import add_executor_arguments, executor_from_args
 
-EPILOG = ("exit status: 0 done (serve: also a stop by Ctrl+C or SIGTERM); 2 bad input (one "
+EPILOG = ("exit status: 0 done (serve: also a stop by Ctrl+C or SIGTERM); 1 check: a budget "
+          "fails, bench: a section could not be measured; 2 bad input (one "
           "line on stderr); 130 stopped by Ctrl+C, 143 stopped by SIGTERM (one line on stderr, "
           "workers stopped, stored results kept)")
 

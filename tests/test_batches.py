@@ -184,6 +184,7 @@ def test_the_bench_cluster_section_skips_with_one_line_without_ray(monkeypatch):
     from studio.bench import run_bench
 
     monkeypatch.setitem(sys.modules, "ray", None)          # `import ray` now fails
-    out, text = run_bench(only=("cluster",))
+    out, text, status = run_bench(only=("cluster",))
+    assert status == 0 and out["failed_sections"] == []      # skipped is not failed
     assert out["cluster"] == {"skipped": "ray is not installed: pip install -e '.[cluster]'"}
     assert text == "cluster: skipped (ray is not installed: pip install -e '.[cluster]')"
