@@ -174,9 +174,10 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--episode-s", type=cliargs.float_range(0.0, 600.0, "s"), default=None,
                    help="fine-tuning episode length (s), at most 600")
     t.add_argument("--json", action="store_true", help="print the summary as one JSON object")
-    _design_arg(t, "validate the shipped policy on this design for each of its people (no "
-                "training): bodies it presses for at 95 %% or more are served from then on",
-                fatigue=False)
+    _design_arg(t, "validate the policy on this design for each of its people (no "
+                "training); writes nothing unless --out DIR is given, then records the bodies "
+                "in DIR's card, and those it presses for at 95 %% or more are served from then "
+                "on", fatigue=False)
 
     b = _sub(sub, "bench", "speed as ratios against raw MuJoCo stepping (progress on stderr)")
     b.add_argument("--repeats", type=cliargs.int_range(1, cliargs.REPEATS_MAX), default=5)

@@ -223,8 +223,9 @@ def load_rl_user(scene: Scene, models_dir: str | Path | None = None,
         raise UserError(f"the motion policy in {policy_path} was trained for body "
                         f"{card.get('body_hash')!r} and validated on {len(served) - 1} other(s), "
                         f"not on this {b.arm} arm of scale {b.scale:.3f} and strength "
-                        f"{b.strength:g} (body {needed!r}); retrain with `{TRAIN_COMMAND} "
-                        "--design FILE` for its people")
+                        f"{b.strength:g} (body {needed!r}); validate it for the design's "
+                        f"people with `{TRAIN_COMMAND} --design FILE --out DIR` (DIR a copy "
+                        "of the models directory, then FATIGUE_STUDIO_MODELS=DIR), or retrain")
     layout = card.get("observation_layout", {})
     if layout.get("size") != OBS_SIZE or layout.get("terms") != obs_layout_json()["terms"]:
         raise UserError(f"the motion policy in {policy_path} expects another observation layout; "

@@ -571,10 +571,12 @@ def train(out: str | Path | None = None, ppo_steps: int = DEFAULT_PPO_STEPS,
 
 
 def validate_design(design, out: str | Path | None = None, trials: int = EVAL_TRIALS,
-                    seed: int = EVAL_SEED) -> list[dict]:
-    """The shipped policy's cost-map success on ``design`` for each of its people (a person's
-    left arm is served by the mirrored right-arm policy). Every body measured is recorded in
-    the card's ``validated_bodies``; those at ``COMPETENT`` or more are served from then on.
+                    seed: int = EVAL_SEED, record: bool = True) -> list[dict]:
+    """The policy's cost-map success on ``design`` for each of its people (a person's left
+    arm is served by the mirrored right-arm policy); the policy of ``out`` (None: the
+    served models directory, ``MODELS_DIR``). With ``record``, every body measured is
+    recorded in that directory's card (``validated_bodies``) and those at ``COMPETENT`` or
+    more are served from then on; without it nothing is written.
     """
     from studio.design.geometry import Layout
     from studio.design.task import costmap_task
@@ -605,6 +607,8 @@ def validate_design(design, out: str | Path | None = None, trials: int = EVAL_TR
     kept = [v for v in card.get("validated_bodies", [])
             if (v["body_hash"], v["design"]["hash"]) not in
             {(r["body_hash"], r["design"]["hash"]) for r in rows}]
+    if not record:
+        return rows
     card["validated_bodies"] = kept + rows
     # A body is served only if it is competent on every design it was validated on.
     worst: dict[str, float] = {}
@@ -623,14 +627,23 @@ def cli_train(args) -> tuple[dict, str]:
         from studio.design.design import load_design
 
         design = load_design(args.design)
-        rows = validate_design(design, args.out)
-        text = [f"validated the shipped policy on design {design.name!r} (cost-map success, "
-                f"{EVAL_TRIALS} trial(s) per cell, mean action plus motor noise):"]
+        record = args.out is not None      # the served card (models/) is never rewritten unasked
+        models = Path(args.out) if record else MODELS_DIR
+        rows = validate_design(design, models, record=record)
+        card = models / CARD_FILE
+        text = [f"validated the policy of {models} on design {design.name!r} (cost-map "
+                f"success, {EVAL_TRIALS} trial{'s' if EVAL_TRIALS != 1 else ''} per cell, mean "
+                "action plus motor noise):"]
         text += [f"  {r['person']}: {r['arm']} arm, scale {r['scale']:.3f}: {r['success']:.0%}"
                  + ("" if r["success"] >= COMPETENT else
                     f" (below {COMPETENT:.0%}: the RL user refuses this body)") for r in rows]
-        return {"design": design.ident(), "validated": [
-            {k: v for k, v in r.items() if k != "cells"} for r in rows]}, "\n".join(text)
+        text.append(f"recorded in {card}: bodies at {COMPETENT:.0%} or more are served from "
+                    "now on" if record else
+                    f"not written: {card} is unchanged; add --out DIR to record these bodies in "
+                    "DIR's card (a copy of the policy there; FATIGUE_STUDIO_MODELS=DIR serves it)")
+        return {"design": design.ident(), "recorded_in": str(card) if record else None,
+                "validated": [{k: v for k, v in r.items() if k != "cells"}
+                              for r in rows]}, "\n".join(text)
     steps = args.steps if args.steps is not None else (None if args.resume else DEFAULT_PPO_STEPS)
     bc = getattr(args, "bc_steps", None)
     bc = DEFAULT_BC_STEPS if bc is None else bc
