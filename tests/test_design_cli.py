@@ -34,7 +34,7 @@ def test_design_new_writes_a_valid_commented_template_and_check_describes_it(tmp
 def test_design_check_of_the_example_panel_names_its_grid_buttons_and_layouts(tmp_path):
     r = studio(tmp_path, "design", "check", PANEL)
     assert r.returncode == 0, r.stderr
-    for words in ("grid 4 x 8 = 32 cells", "'menu': 0.040 m, pressed 4 time(s)",
+    for words in ("grid 4 x 8 = 32 cells", "'menu': 0.040 m, pressed 4 times per trial",
                   "ok pinned to 21", "17,550 layouts satisfy the constraints"):
         assert words in r.stdout
 

@@ -6,8 +6,14 @@ from studio.design.design import Design
 from studio.design.space import EXHAUSTIVE_LIMIT, LayoutSpace
 
 
+def _count(n: int, noun: str) -> str:
+    return f"{n:,} {noun}{'' if n == 1 else 's'}"
+
+
 def check_report(design: Design) -> tuple[dict, str]:
-    """(JSON payload, text) describing what a designer needs to trust the file."""
+    """(JSON payload, text) describing what a designer needs to trust the file. A button's
+    allowed cells are those it can hold in some feasible layout (``LayoutSpace.usable``:
+    not forbidden, in its ``allowed`` list, and not pinned to another button)."""
     space = LayoutSpace(design)
     n_layouts = space.count()
     c = design.canvas
@@ -19,7 +25,7 @@ def check_report(design: Design) -> tuple[dict, str]:
                    "right": c.right, "up": c.up, "tilt": c.tilt, "rows": c.rows, "cols": c.cols,
                    "cell_width": c.cell_width, "cell_height": c.cell_height},
         "buttons": [{"name": b.name, "size": b.size, "presses_per_trial": counts[i],
-                     "cells_allowed": len(space.options[i])}
+                     "cells_allowed": len(space.usable(i))}
                     for i, b in enumerate(design.buttons)],
         "presses_per_trial": design.task.presses_per_trial,
         "sequences": len(design.task.sequences),
@@ -44,8 +50,9 @@ def check_report(design: Design) -> tuple[dict, str]:
              f"grid {c.rows} x {c.cols} = {c.n_cells} cells of {c.cell_width:.3f} x "
              f"{c.cell_height:.3f} m (cell = row * {c.cols} + col, row 0 at the top)"]
     for i, b in enumerate(design.buttons):
-        lines.append(f"  button {i + 1} {b.name!r}: {b.size:.3f} m, pressed {counts[i]} "
-                     f"time(s) per trial, {len(space.options[i])} allowed cell(s)")
+        lines.append(f"  button {i + 1} {b.name!r}: {b.size:.3f} m, pressed "
+                     f"{_count(counts[i], 'time')} per trial, "
+                     f"{_count(len(space.usable(i)), 'allowed cell')}")
     seq_text = "; ".join(" -> ".join(design.button_names[b] for b in s.presses)
                          + (f" (x{s.count})" if s.count > 1 else "")
                          for s in design.task.sequences)
