@@ -127,6 +127,43 @@ register(Section("costmap_planner", "the planner's cost map, 3 trials per cell, 
                  run_costmap_planner, render_costmap_planner))
 
 
+# -- how much better, in words; a layout exported to an engine ------------------------------
+
+def run_verdict(r: Runner) -> dict:
+    return {"compare": r.studio("compare", "--layout", "8,9,10", "--layout", "15,16,17",
+                                "--trials", "10")}
+
+
+def render_verdict(d: dict) -> dict[str, str]:
+    return {"sentence": d["compare"]["verdicts"][0]["sentence"]}
+
+
+register(Section("verdict", "compare 8,9,10 with 15,16,17 over 10 paired planner trials: the "
+                 "verdict in words", run_verdict, render_verdict))
+
+
+def run_export(r: Runner) -> dict:
+    out = r.file("panel.glb", "")
+    return {"export": r.studio("export", "--design", "docs/designs/settings-panel.toml",
+                               "--layout", "21,28,22,23", "--out", out)}
+
+
+def render_export(d: dict) -> dict[str, str]:
+    e = d["export"]
+    c = e["canvas"]
+    rows = ["| node | cell | size (m) | x, y, z from the eye point (m) |",
+            "| --- | --- | --- | --- |",
+            f"| canvas | | {c['width_m']:.2f} x {c['height_m']:.2f} | "
+            + ", ".join(f"{v:+.3f}" for v in c["centre_m"]) + " |"]
+    rows += [f"| {b['name']} | {b['cell']} | {b['size_m']:.2f} | "
+             + ", ".join(f"{v:+.3f}" for v in b["position_m"]) + " |" for b in e["buttons"]]
+    return {"table": "\n".join(rows)}
+
+
+register(Section("export", "export 21,28,22,23 of docs/designs/settings-panel.toml as .glb",
+                 run_export, render_export))
+
+
 # -- the RL motion agent ------------------------------------------------------------------------
 
 UNSEEN = "[canvas]\ndistance = 0.45\nup = -0.20\n[[buttons]]\nname = 'a'\n"
