@@ -331,14 +331,13 @@ def _population_lines(pop, objective: str) -> list[str]:
 
 
 def cmd_evaluate(args):
-    from studio.evaluate.evaluation import check_request, endurance_lines
-    from studio.evaluate.population import evaluate_population
-
-    from studio.evaluate.population import distinct_bodies
+    from studio.evaluate.evaluation import check_request, endurance_lines, get_user, person_scene
+    from studio.evaluate.population import distinct_bodies, evaluate_population
     from studio.progress import Progress
 
     design = design_of(args)
-    layout, _, _ = check_request(args.layout, design, args.trials, args.effort)
+    layout, task, _ = check_request(args.layout, design, args.trials, args.effort)
+    get_user(args.user, person_scene(task, design.people[0]))   # a bad user fails before the bar
     with executor_from_args(args) as executor, \
             Progress("evaluate", total=args.trials * len(distinct_bodies(design)),
                      unit="trial") as bar:
