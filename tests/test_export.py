@@ -124,3 +124,15 @@ def test_export_bad_input_is_one_line_and_exit_2(args, fragment, tmp_path):
     lines = [ln for ln in p.stderr.splitlines() if ln.strip()]
     assert len(lines) == 1 and fragment in lines[0], p.stderr
     assert p.stdout == "" and not list(tmp_path.glob("panel.*"))
+
+
+def test_export_at_a_placement_puts_the_canvas_there_and_carries_the_frame(tmp_path):
+    out = tmp_path / "p.glb"
+    p = studio("export", "--design", "docs/designs/panel-placement.toml", "--layout", "8,9,10",
+               "--placement", "up=-0.20,distance=0.48", "--out", str(out), "--json")
+    assert p.returncode == 0, p.stderr
+    glb = trimesh.load(out)
+    t, _ = glb.graph.get(CANVAS_NODE)
+    np.testing.assert_allclose(t[:3, 3], [0.0, -0.20, -0.48], atol=1e-9)
+    assert glb.metadata["cells"] == [8, 9, 10] and "eye point" in glb.metadata["frame"]
+    assert json.loads(p.stdout)["canvas"]["centre_m"] == pytest.approx([0.0, -0.20, -0.48])

@@ -309,14 +309,17 @@ def comparison_of(results: Sequence[Evaluation] | Sequence[Population], wall_s: 
                       wall_s=wall_s, populations=pops, objective=objective)
 
 
-def box_plot_png(comparison: Comparison, path: str | Path) -> None:
-    """A box plot of per-trial effort per layout, the trials drawn as points on top."""
+def box_plot_png(comparison: Comparison, path: str | Path,
+                 names: Sequence[str] | None = None) -> None:
+    """A box plot of per-trial effort per layout, the trials drawn as points on top; the
+    first verdict in words below the title. names: one per layout (default: the cells)."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     import numpy as np
 
-    names = [",".join(map(str, e.layout)) for e in comparison.evaluations]
+    names = list(names) if names else [",".join(map(str, e.layout))
+                                       for e in comparison.evaluations]
     data = [np.asarray(x) for x in comparison.samples]
     fig, ax = plt.subplots(figsize=(1.6 + 1.4 * len(data), 4.2), dpi=120)
     ax.boxplot(data, showmeans=True)
@@ -331,8 +334,16 @@ def box_plot_png(comparison: Comparison, path: str | Path) -> None:
             else f"trial ({comparison.trials} trials")
     ax.set_title(f"Effort per {what}, {comparison.user} user)\n{sub}", fontsize=9)
     ax.set_xlabel("layout (cells in button order)")
-    ax.set_ylabel(f"F ({effort_label(comparison.effort_model)})")
-    fig.tight_layout()
+    ax.set_ylabel(f"F ({effort_label(comparison.effort_model)})", fontsize=8)
+    verdicts = comparison.verdicts(names)
+    if verdicts:
+        import textwrap
+        fig.text(0.5, 0.01, "\n".join(textwrap.wrap(verdicts[0].sentence(),
+                                                    int(fig.get_figwidth() * 12))),
+                 ha="center", va="bottom", fontsize=8)
+        fig.tight_layout(rect=(0, 0.08, 1, 1))
+    else:
+        fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
 
@@ -373,7 +384,7 @@ def cli_compare(args) -> tuple[dict, str]:
         store.close()
     text = result.table(names)
     if png is not None:
-        box_plot_png(result, png)
+        box_plot_png(result, png, names)
         text += f"\n\nbox plot written to {png}"
     payload = result.to_json(names)
     if png is not None:
