@@ -155,7 +155,8 @@ def build_parser() -> argparse.ArgumentParser:
              "canvas and each button as named meshes, metres, origin at the eye point, +X "
              "right, +Y up, -Z ahead) or the studio's layout JSON (.json)")
     x.add_argument("--layout", required=True, help="comma-separated cells in button order")
-    _design_arg(x)
+    _design_arg(x, fatigue=False)
+    cliargs.placement_argument(x)
     x.add_argument("--task", default=None, help="three | five (the method's designs; default three)")
     x.add_argument("--name", default="layout", help="the layout's name in the file")
     x.add_argument("--out", type=_export_path, required=True, metavar="FILE",

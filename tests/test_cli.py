@@ -169,6 +169,7 @@ def test_plot_module_draws_saved_results_and_refuses_bad_files(tmp_path):
 
 
 @pytest.mark.parametrize("command", ["serve", "evaluate", "optimize", "compare", "costmap",
+                                     "export",
                                      "train-motion", "bench", "design check", "design new",
                                      "check", "report"])
 def test_every_command_explains_itself(command):
