@@ -1,7 +1,8 @@
 """`python -m studio.report_screenshot`: the README's picture of a report.
 
 Writes a report of three layouts of the method's three-button design (the static
-baseline 8,9,10, the method's BO layout 3,9,17 and 15,16,17) on a throw-away store,
+baseline 8,9,10, saved there as "baseline", the method's BO layout 3,9,17 and 15,16,17)
+on a throw-away store,
 opens it in Debian's chromium through Playwright (never a downloaded browser) and saves
 ``static/screenshots/report.png`` (the top of the page) and ``report_full.png`` (the whole
 page). ``--html FILE`` screenshots an existing report instead.
@@ -22,14 +23,19 @@ LAYOUTS = ("8,9,10", "3,9,17", "15,16,17")
 
 def make_report(path: Path, trials: int, costmap_trials: int) -> None:
     """A report of LAYOUTS on an empty store in a temporary folder."""
+    from studio.design.design import builtin_design
     from studio.design.geometry import Layout
     from studio.evaluate.store import Store
+    from studio.evaluate.verdict import layout_names
     from studio.report import write_report
 
     with tempfile.TemporaryDirectory(prefix="report-shot-") as tmp:
         store = Store(Path(tmp) / "studio.sqlite")
         try:
-            write_report(path, [Layout.parse(x, 3) for x in LAYOUTS], trials=trials,
+            store.save_layout("baseline", LAYOUTS[0])     # named as a designer saved it
+            layouts = [Layout.parse(x, 3) for x in LAYOUTS]
+            write_report(path, layouts, names=layout_names(layouts, builtin_design(
+                             "method-three"), store), trials=trials,
                          costmap_trials=costmap_trials, store=store,
                          command="python -m studio report " + " ".join(
                              f"--layout {x}" for x in LAYOUTS) + f" --trials {trials} "
