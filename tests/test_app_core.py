@@ -397,4 +397,4 @@ def test_costmap_png_names_its_trials_and_seed(tmp_path):
     path = tmp_path / "map.png"
     costmap_png(cells, str(path), title="Effort per cell, planner user", trials=3, seed=7)
     with Image.open(path) as im:
-        assert im.text["Title"] == "Effort per cell, planner user, 3 trial(s) per cell, seed 7"
+        assert im.text["Title"] == "Effort per cell, planner user, 3 trials per cell, seed 7"

@@ -371,8 +371,17 @@ def costmap_png(cells: list[CellCost], path: str, title: str = "Effort per cell"
     import matplotlib.pyplot as plt
 
     fig = costmap_figure(cells, title, trials, seed, canvas, forbidden)
-    fig.savefig(path, metadata={"Title": fig.texts[0].get_text().replace("\n", " ")})
+    fig.savefig(path, metadata={"Title": costmap_title(title, trials, seed)})
     plt.close(fig)
+
+
+def costmap_title(title: str, trials: int | None = None, seed: int | None = None) -> str:
+    """'Effort per cell, planner user, 3 trials per cell, seed 0'."""
+    if trials is not None:
+        title += f", {trials} trial{'s' if trials != 1 else ''} per cell"
+    if seed is not None:
+        title += f", seed {seed}"
+    return title
 
 
 def costmap_figure(cells: list[CellCost], title: str = "Effort per cell",
@@ -392,11 +401,8 @@ def costmap_figure(cells: list[CellCost], title: str = "Effort per cell",
     import matplotlib.pyplot as plt
     from matplotlib.patches import Rectangle
 
-    if trials is not None:
-        title += f", {trials} trial{'s' if trials != 1 else ''} per cell"
-    if seed is not None:
-        title += f", seed {seed}"
-    title += " (user's view: left is the user's left; F, lower is better)"
+    title = (costmap_title(title, trials, seed)
+             + " (user's view: left is the user's left; F, lower is better)")
     rows, cols = canvas.rows, canvas.cols
     grid = np.full((rows, cols), np.nan)
     for c in cells:
