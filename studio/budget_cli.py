@@ -46,7 +46,8 @@ def add_commands(subparsers) -> None:
         description="Evaluate a layout over seeded trials and check its budgets: exit 0 when "
         "every budget holds, 1 when one does not, 2 on bad input. F is the sum of C_eff "
         "(3CC-r) over a trial.")
-    c.add_argument("--layout", required=True, help="comma-separated cells in button order")
+    c.add_argument("--layout", required=True, help="comma-separated cells in button order, or "
+                   "the name of a layout saved on the design")
     _common(c, trials=10)
     c.add_argument("--max-effort", type=_number, default=None, metavar="F",
                    help="largest allowed mean F (share-weighted over the design's people)")
@@ -62,7 +63,8 @@ def add_commands(subparsers) -> None:
                    "of the person with the least)")
     c.add_argument("--baseline", default=None, metavar="L2",
                    help="fail when the layout is significantly more tiring than this layout "
-                   "(one-sided paired Wilcoxon over the same seeds)")
+                   "(cells or a saved layout's name; one-sided paired Wilcoxon over the same "
+                   "seeds)")
     c.add_argument("--alpha", type=_number, default=None, metavar="A",
                    help="significance level of the baseline test (default 0.05)")
     c.add_argument("--junit", type=cliargs.output_file(), default=None, metavar="FILE",
@@ -75,7 +77,8 @@ def add_commands(subparsers) -> None:
         "F_i, the cost map, Friedman and Holm-corrected Wilcoxon, box plots, people, and how "
         "it was computed.")
     r.add_argument("--layout", action="append", required=True,
-                   help="comma-separated cells; repeat for each layout")
+                   help="comma-separated cells, or a saved layout's name; repeat for each "
+                   "layout")
     _common(r, trials=30)
     r.add_argument("--costmap-trials", type=cliargs.trials, default=3,
                    help="trials per cell of the cost map (default 3)")
@@ -138,7 +141,7 @@ def cmd_check(args) -> tuple[dict, str, int]:
     from studio.evaluate.budget import ALPHA, Budgets, check_layout, check_request
     from studio.evaluate.population import distinct_bodies
     from studio.evaluate.store import Store
-    from studio.evaluate.verdict import layout_names
+    from studio.evaluate.saved import layout_names, saved_cells
     from studio.junit import check_writable, junit_xml
     from studio.progress import Progress
 
@@ -149,8 +152,10 @@ def cmd_check(args) -> tuple[dict, str, int]:
     budgets = Budgets(args.max_effort, args.max_worst, args.min_success,
                       ALPHA if args.alpha is None else args.alpha,
                       getattr(args, "min_endurance", None), getattr(args, "min_strength_left", None))
-    design, layout, baseline, _ = check_request(args.layout, args.baseline, budgets, args.user,
-                                                args.trials, design)
+    given = saved_cells([args.layout], design)[0]
+    base = saved_cells([args.baseline], design, "--baseline")[0] if args.baseline else None
+    design, layout, baseline, _ = check_request(given, base, budgets, args.user, args.trials,
+                                                design)
     junit = check_writable(args.junit) if args.junit else None
     store = Store()
     try:
@@ -180,13 +185,14 @@ def cmd_check(args) -> tuple[dict, str, int]:
 
 def cmd_report(args) -> tuple[dict, str]:
     from studio.evaluate.store import Store
-    from studio.evaluate.verdict import layout_names
+    from studio.evaluate.saved import layout_names, saved_cells
     from studio.progress import Progress
     from studio.report import check_out_path, check_request, command_line, write_report
 
     design = _design(args)
     check_out_path(args.out)
-    _, layouts, _ = check_request(args.layout, design, args.user, args.trials, None,
+    _, layouts, _ = check_request(saved_cells(args.layout, design), design, args.user,
+                                  args.trials, None,
                                   args.objective)
     store = Store()
     try:

@@ -69,7 +69,8 @@ def build_parser() -> argparse.ArgumentParser:
     _serve_args(s)
 
     e = _sub(sub, "evaluate", "effort of one layout over seeded trials")
-    e.add_argument("--layout", required=True, help="comma-separated cells in button order, e.g. 8,9,10")
+    e.add_argument("--layout", required=True, help="comma-separated cells in button order, e.g. "
+                   "8,9,10, or the name of a layout saved on the design")
     e.add_argument("--user", default="planner", help="planner | rl")
     e.add_argument("--task", default=None, help="three | five (the method's designs; default three)")
     _design_arg(e)
@@ -107,7 +108,8 @@ def build_parser() -> argparse.ArgumentParser:
     o.add_argument("--json", action="store_true")
 
     c = _sub(sub, "compare", "paired statistics over several layouts")
-    c.add_argument("--layout", action="append", required=True, help="repeat for each layout")
+    c.add_argument("--layout", action="append", required=True,
+                   help="cells (8,9,10) or a saved layout's name; repeat for each layout")
     c.add_argument("--user", default="planner")
     c.add_argument("--task", default=None, help="three | five (the method's designs; default three)")
     _design_arg(c)
@@ -154,7 +156,8 @@ def build_parser() -> argparse.ArgumentParser:
     x = _sub(sub, "export", "write a layout for a game engine: glTF 2.0 binary (.glb: the "
              "canvas and each button as named meshes, metres, origin at the eye point, +X "
              "right, +Y up, -Z ahead) or the studio's layout JSON (.json)")
-    x.add_argument("--layout", required=True, help="comma-separated cells in button order")
+    x.add_argument("--layout", required=True, help="comma-separated cells in button order, or "
+                   "the name of a layout saved on the design")
     _design_arg(x, fatigue=False)
     cliargs.placement_argument(x)
     x.add_argument("--task", default=None, help="three | five (the method's designs; default three)")
@@ -336,8 +339,11 @@ def cmd_evaluate(args):
     from studio.evaluate.population import distinct_bodies, evaluate_population
     from studio.progress import Progress
 
+    from studio.evaluate.saved import saved_cells
+
     design = design_of(args)
-    layout, task, _ = check_request(args.layout, design, args.trials, args.effort)
+    layout, task, _ = check_request(saved_cells([args.layout], design)[0], design, args.trials,
+                                    args.effort)
     get_user(args.user, person_scene(task, design.people[0]))   # a bad user fails before the bar
     with executor_from_args(args) as executor, \
             Progress("evaluate", total=args.trials * len(distinct_bodies(design)),
@@ -488,8 +494,10 @@ def cmd_export(args):
     from studio.design.export_glb import FRAME, layout_glb, panel_pose
     from studio.design.space import LayoutSpace
 
+    from studio.evaluate.saved import saved_cells
+
     design = design_of(args)
-    cells = LayoutSpace(design).parse(args.layout)
+    cells = LayoutSpace(design).parse(saved_cells([args.layout], design)[0])
     out = Path(args.out)
     if out.suffix.lower() == ".glb":
         data = layout_glb(cells, design, args.name)

@@ -26,7 +26,7 @@ def make_report(path: Path, trials: int, costmap_trials: int) -> None:
     from studio.design.design import builtin_design
     from studio.design.geometry import Layout
     from studio.evaluate.store import Store
-    from studio.evaluate.verdict import layout_names
+    from studio.evaluate.saved import layout_names
     from studio.report import write_report
 
     with tempfile.TemporaryDirectory(prefix="report-shot-") as tmp:

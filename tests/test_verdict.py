@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 
 from studio.evaluate.store import Store
-from studio.evaluate.verdict import bootstrap_ci, layout_names, verdict
+from studio.evaluate.saved import layout_names
+from studio.evaluate.verdict import bootstrap_ci, verdict
 
 ROOT = Path(__file__).resolve().parents[1]
 SENTENCE = re.compile(r"(?P<a>.+) is (?P<x>\d+) % (?P<dir>less|more) tiring than (?P<b>.+) "
@@ -119,3 +120,21 @@ def test_optimize_names_the_buttons_and_counts_in_words():
                      p.stdout), p.stdout
     assert "1 evaluation (distinct layouts)" in p.stdout and "1 trial per layout" in p.stdout
     assert "evaluations" not in p.stdout and "(s)" not in p.stdout
+
+
+def test_a_saved_name_stands_for_its_cells_on_the_command_line(sessions, tmp_path):
+    p = studio("check", "--layout", "3,9,17", "--baseline", "baseline", "--trials", "5",
+               "--json", env=sessions)
+    assert p.returncode in (0, 1), p.stderr
+    out = json.loads(p.stdout)
+    assert out["baseline"]["layout"] == [8, 9, 10]
+    assert out["verdict"]["b"] == "baseline (8,9,10)"
+    glb = tmp_path / "b.glb"
+    assert studio("export", "--layout", "baseline", "--out", str(glb),
+                  env=sessions).returncode == 0
+    bad = studio("compare", "--layout", "baseline", "--layout", "best", env=sessions)
+    assert bad.returncode == 2 and bad.stdout == ""
+    assert bad.stderr.strip() == (
+        "studio compare: error: --layout 'best' is neither cells nor a layout saved on design "
+        "'method-three' ('baseline'); expected comma-separated cells, e.g. 8,9,10, or a saved "
+        "layout's name")

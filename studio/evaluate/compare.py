@@ -46,7 +46,8 @@ from studio.evaluate.population import (
 )
 from studio.evaluate.stats import FriedmanResult, PairTest, friedman, wilcoxon_pairs
 from studio.evaluate.store import Store
-from studio.evaluate.verdict import Verdict, layout_names, verdict
+from studio.evaluate.saved import layout_names, saved_cells
+from studio.evaluate.verdict import Verdict, verdict
 
 ALPHA = 0.05
 
@@ -365,7 +366,7 @@ def cli_compare(args) -> tuple[dict, str]:
     if args.effort in HIGHER_IS_BETTER and design.task.fatigue_model != "acting":
         raise CompareError(f"--effort {args.effort} needs a long task (task.minutes in the "
                            "design) or --fatigue acting; the method's trial has no endurance")
-    layouts = check_layouts(args.layout, design)
+    layouts = check_layouts(saved_cells(args.layout, design), design)
     check_trials(args.trials)
     objective = check_objective(getattr(args, "objective", DEFAULT_OBJECTIVE))
     get_user(args.user, person_scene(get_task(design), design.people[0]))

@@ -147,15 +147,3 @@ def verdict(a: Sequence[float], b: Sequence[float], name_a: str, name_b: str,
                    bootstrap_ci(x[0], x[1], hib), p, x.shape[1], effort_model, unit, p_note,
                    alpha)
 
-
-def layout_names(layouts, design, store=None) -> list[str]:
-    """How output names each layout: 'baseline (8,9,10)' when it is saved under a name on
-    this design in ``store`` (``studio.evaluate.store.Store``; the most recently updated
-    name if several), else its cells '8,9,10'."""
-    cells = [tuple(getattr(lay, "cells", lay)) for lay in layouts]
-    saved: dict[tuple[int, ...], str] = {}
-    if store is not None and design is not None:
-        for s in reversed(store.list_layouts(design.hash)):   # oldest first: newest wins
-            saved[tuple(s.layout)] = s.name
-    text = [",".join(map(str, c)) for c in cells]
-    return [f"{saved[c]} ({t})" if c in saved else t for c, t in zip(cells, text)]
