@@ -46,7 +46,8 @@ def add_commands(subparsers) -> None:
         description="Evaluate a layout over seeded trials and check its budgets: exit 0 when "
         "every budget holds, 1 when one does not, 2 on bad input. F is the sum of C_eff "
         "(3CC-r) over a trial.")
-    c.add_argument("--layout", required=True, help="comma-separated cells in button order")
+    c.add_argument("--layout", required=True, help="comma-separated cells in button order, or "
+                   "the name of a layout saved on the design")
     _common(c, trials=10)
     c.add_argument("--max-effort", type=_number, default=None, metavar="F",
                    help="largest allowed mean F (share-weighted over the design's people)")
@@ -62,7 +63,8 @@ def add_commands(subparsers) -> None:
                    "of the person with the least)")
     c.add_argument("--baseline", default=None, metavar="L2",
                    help="fail when the layout is significantly more tiring than this layout "
-                   "(one-sided paired Wilcoxon over the same seeds)")
+                   "(cells or a saved layout's name; one-sided paired Wilcoxon over the same "
+                   "seeds)")
     c.add_argument("--alpha", type=_number, default=None, metavar="A",
                    help="significance level of the baseline test (default 0.05)")
     c.add_argument("--junit", type=cliargs.output_file(), default=None, metavar="FILE",
@@ -75,7 +77,8 @@ def add_commands(subparsers) -> None:
         "F_i, the cost map, Friedman and Holm-corrected Wilcoxon, box plots, people, and how "
         "it was computed.")
     r.add_argument("--layout", action="append", required=True,
-                   help="comma-separated cells; repeat for each layout")
+                   help="comma-separated cells, or a saved layout's name; repeat for each "
+                   "layout")
     _common(r, trials=30)
     r.add_argument("--costmap-trials", type=cliargs.trials, default=3,
                    help="trials per cell of the cost map (default 3)")
@@ -92,10 +95,26 @@ def _design(args):
                           placement=getattr(args, "placement", None))
 
 
-def check_text(result) -> str:
-    """What `check` prints: a header, one line per budget, and the verdict."""
+def baseline_verdict(result, names: tuple[str, str] | None = None):
+    """The layout against its baseline in words (``studio.evaluate.verdict``; two-sided
+    Wilcoxon over the paired values the baseline budget tests), or None without one."""
+    from studio.evaluate.verdict import verdict
+
+    if result.baseline is None:
+        return None
+    a, b = names or (",".join(map(str, result.layout.layout)),
+                     ",".join(map(str, result.baseline.layout)))
+    several = len(result.layout.people) > 1
+    return verdict(result.layout.paired_sample, result.baseline.paired_sample, a, b,
+                   p_note="two-sided", unit="person x seed block" if several else "trial",
+                   alpha=result.budgets.alpha)
+
+
+def check_text(result, names: tuple[str, str] | None = None) -> str:
+    """What `check` prints: a header, one line per budget, the verdict against the baseline
+    in words (names: the layout's and the baseline's, default their cells), and the outcome."""
     first, last = result.seeds
-    lay = ",".join(map(str, result.layout.layout))
+    lay = names[0] if names else ",".join(map(str, result.layout.layout))
     lines = [f"check layout {lay} (design {result.design.name}, {result.user} user, "
              f"{result.trials} trials, seeds {first}-{last})"]
     pop = result.layout
@@ -106,6 +125,9 @@ def check_text(result) -> str:
         lines.append(f"  population: mean F {pop.mean:.3f} (share-weighted), worst-off "
                      f"{pop.worst.person.name!r} {pop.worst.evaluation.mean:.3f}")
     lines += [f"{'PASS' if r.passed else 'FAIL'} {r.name}: {r.message}" for r in result.results]
+    v = baseline_verdict(result, names)
+    if v is not None:
+        lines.append(f"in words: {v.sentence()}")
     if result.passed:
         lines.append(f"ok: all {len(result.results)} budget(s) hold (wall {result.wall_s:.1f} s)")
     else:
@@ -119,6 +141,7 @@ def cmd_check(args) -> tuple[dict, str, int]:
     from studio.evaluate.budget import ALPHA, Budgets, check_layout, check_request
     from studio.evaluate.population import distinct_bodies
     from studio.evaluate.store import Store
+    from studio.evaluate.saved import layout_names, saved_cells
     from studio.junit import check_writable, junit_xml
     from studio.progress import Progress
 
@@ -129,11 +152,15 @@ def cmd_check(args) -> tuple[dict, str, int]:
     budgets = Budgets(args.max_effort, args.max_worst, args.min_success,
                       ALPHA if args.alpha is None else args.alpha,
                       getattr(args, "min_endurance", None), getattr(args, "min_strength_left", None))
-    design, layout, baseline, _ = check_request(args.layout, args.baseline, budgets, args.user,
-                                                args.trials, design)
+    given = saved_cells([args.layout], design)[0]
+    base = saved_cells([args.baseline], design, "--baseline")[0] if args.baseline else None
+    design, layout, baseline, _ = check_request(given, base, budgets, args.user, args.trials,
+                                                design)
     junit = check_writable(args.junit) if args.junit else None
     store = Store()
     try:
+        names = tuple(layout_names([layout] + ([baseline] if baseline is not None else []),
+                                   design, store))
         n = args.trials * (2 if baseline is not None else 1) * len(distinct_bodies(design))
         with executor_from_args(args) as executor, \
                 Progress("check", total=n, unit="trial") as bar:
@@ -142,8 +169,13 @@ def cmd_check(args) -> tuple[dict, str, int]:
                                   progress=bar.update_to, executor=executor)
     finally:
         store.close()
-    text = check_text(result)
+    text = check_text(result, names if baseline is not None else None)
     payload = result.to_json()
+    v = baseline_verdict(result, names if baseline is not None else None)
+    if v is not None:
+        payload["verdict"] = {"a": v.a, "b": v.b, "percent": v.percent,
+                              "ci95_percent": list(v.ci) if v.ci else None, "p": v.p,
+                              "n": v.n, "sentence": v.sentence()}
     if junit is not None:
         junit.write_text(junit_xml(result, text), encoding="utf-8")
         payload["junit"] = str(junit)
@@ -153,30 +185,35 @@ def cmd_check(args) -> tuple[dict, str, int]:
 
 def cmd_report(args) -> tuple[dict, str]:
     from studio.evaluate.store import Store
+    from studio.evaluate.saved import layout_names, saved_cells
     from studio.progress import Progress
     from studio.report import check_out_path, check_request, command_line, write_report
 
     design = _design(args)
     check_out_path(args.out)
-    _, layouts, _ = check_request(args.layout, design, args.user, args.trials, None,
+    _, layouts, _ = check_request(saved_cells(args.layout, design), design, args.user,
+                                  args.trials, None,
                                   args.objective)
     store = Store()
     try:
+        names = layout_names(layouts, design, store)
         with executor_from_args(args) as executor, Progress("report", unit="step") as bar:
             rep, out, size = write_report(
                 args.out, layouts, design=design, user=args.user, trials=args.trials,
                 seed=args.seed, costmap_trials=args.costmap_trials, store=store,
                 command=command_line(), progress=bar.update_to, objective=args.objective,
-                executor=executor)
+                executor=executor, names=names)
     finally:
         store.close()
     payload = {"out": str(out), "bytes": size, **rep.summary_json()}
     best = rep.evaluations[rep.best]
     what = ("lowest mean F" if rep.objective == "mean" or len(design.people) == 1
             else "lowest worst-off person's F")
+    verdicts = rep.comparison.verdicts(rep.names) if rep.comparison is not None else []
     return payload, (f"report written to {out} ({size / 1e6:.1f} MB, {len(layouts)} "
                      f"layout(s), {rep.trials} trials each); {what}: "
-                     f"{','.join(map(str, best.layout))} ({best.mean:.3f}); wall {rep.wall_s:.1f} s")
+                     f"{rep.names[rep.best]} ({best.mean:.3f}); wall {rep.wall_s:.1f} s"
+                     + "".join(f"\n  {v.sentence()}" for v in verdicts))
 
 
 COMMANDS = {"check": cmd_check, "report": cmd_report}

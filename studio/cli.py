@@ -6,6 +6,8 @@ and anything a library prints go to stderr while a command runs (``serve`` aside
 Exit status:
 
 - 0: done (``serve``: also when stopped by Ctrl+C or SIGTERM, a clean stop);
+- 1: ``check``: a budget does not hold; ``bench``: a section could not be measured (its
+  JSON still printed, the section named on stderr and in ``failed_sections``);
 - 2: bad input, with one line on stderr naming the value and what was expected;
   every option is checked before any work starts (output paths included);
 - 130 (Ctrl+C, SIGINT) or 143 (SIGTERM): a command stopped by a signal, i.e. 128 + the
@@ -21,6 +23,7 @@ import json
 import os
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 from studio import cliargs
@@ -31,7 +34,8 @@ from studio.cliargs import Parser as _Parser
 from studio.errors import StudioError
 from studio.evaluate.executors import add_executor_arguments, executor_from_args
 
-EPILOG = ("exit status: 0 done (serve: also a stop by Ctrl+C or SIGTERM); 2 bad input (one "
+EPILOG = ("exit status: 0 done (serve: also a stop by Ctrl+C or SIGTERM); 1 check: a budget "
+          "fails, bench: a section could not be measured; 2 bad input (one "
           "line on stderr); 130 stopped by Ctrl+C, 143 stopped by SIGTERM (one line on stderr, "
           "workers stopped, stored results kept)")
 
@@ -65,7 +69,8 @@ def build_parser() -> argparse.ArgumentParser:
     _serve_args(s)
 
     e = _sub(sub, "evaluate", "effort of one layout over seeded trials")
-    e.add_argument("--layout", required=True, help="comma-separated cells in button order, e.g. 8,9,10")
+    e.add_argument("--layout", required=True, help="comma-separated cells in button order, e.g. "
+                   "8,9,10, or the name of a layout saved on the design")
     e.add_argument("--user", default="planner", help="planner | rl")
     e.add_argument("--task", default=None, help="three | five (the method's designs; default three)")
     _design_arg(e)
@@ -103,7 +108,8 @@ def build_parser() -> argparse.ArgumentParser:
     o.add_argument("--json", action="store_true")
 
     c = _sub(sub, "compare", "paired statistics over several layouts")
-    c.add_argument("--layout", action="append", required=True, help="repeat for each layout")
+    c.add_argument("--layout", action="append", required=True,
+                   help="cells (8,9,10) or a saved layout's name; repeat for each layout")
     c.add_argument("--user", default="planner")
     c.add_argument("--task", default=None, help="three | five (the method's designs; default three)")
     _design_arg(c)
@@ -147,6 +153,19 @@ def build_parser() -> argparse.ArgumentParser:
     add_executor_arguments(pl)
     pl.add_argument("--json", action="store_true")
 
+    x = _sub(sub, "export", "write a layout for a game engine: glTF 2.0 binary (.glb: the "
+             "canvas and each button as named meshes, metres, origin at the eye point, +X "
+             "right, +Y up, -Z ahead) or the studio's layout JSON (.json)")
+    x.add_argument("--layout", required=True, help="comma-separated cells in button order, or "
+                   "the name of a layout saved on the design")
+    _design_arg(x, fatigue=False)
+    cliargs.placement_argument(x)
+    x.add_argument("--task", default=None, help="three | five (the method's designs; default three)")
+    x.add_argument("--name", default="layout", help="the layout's name in the file")
+    x.add_argument("--out", type=_export_path, required=True, metavar="FILE",
+                   help="panel.glb (glTF 2.0 binary) or layout.json (the Sessions tab's JSON)")
+    x.add_argument("--json", action="store_true")
+
     t = _sub(sub, "train-motion", "train the RL motion agent (PPO)")
     steps = cliargs.int_range(1, cliargs.STEPS_MAX)
     t.add_argument("--steps", type=steps, default=None, help="PPO control steps")
@@ -159,9 +178,10 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--episode-s", type=cliargs.float_range(0.0, 600.0, "s"), default=None,
                    help="fine-tuning episode length (s), at most 600")
     t.add_argument("--json", action="store_true", help="print the summary as one JSON object")
-    _design_arg(t, "validate the shipped policy on this design for each of its people (no "
-                "training): bodies it presses for at 95 %% or more are served from then on",
-                fatigue=False)
+    _design_arg(t, "validate the policy on this design for each of its people (no "
+                "training); writes nothing unless --out DIR is given, then records the bodies "
+                "in DIR's card, and those it presses for at 95 %% or more are served from then "
+                "on", fatigue=False)
 
     b = _sub(sub, "bench", "speed as ratios against raw MuJoCo stepping (progress on stderr)")
     b.add_argument("--repeats", type=cliargs.int_range(1, cliargs.REPEATS_MAX), default=5)
@@ -199,6 +219,22 @@ def _sections(text: str) -> tuple[str, ...]:
             f"{(bad or [text])[0]!r} is not a section; expected one or more of "
             + ", ".join(BENCH_SECTIONS))
     return names
+
+
+EXPORT_SUFFIXES = (".glb", ".json")
+
+
+def _export_path(text: str) -> str:
+    """An argparse type: a writable .glb or .json file name."""
+    problem = cliargs.output_problem(text)
+    if problem is not None:
+        raise argparse.ArgumentTypeError(problem)
+    suffix = Path(text).suffix.lower()
+    if suffix not in EXPORT_SUFFIXES:
+        raise argparse.ArgumentTypeError(
+            f"{text!r} " + (f"ends in {suffix}" if suffix else "has no suffix")
+            + "; expected a .glb (glTF 2.0 binary) or .json (layout JSON) file name")
+    return text
 
 
 def _effort_arg(p: argparse.ArgumentParser, lead: str = "") -> None:
@@ -299,26 +335,38 @@ def _population_lines(pop, objective: str) -> list[str]:
 
 
 def cmd_evaluate(args):
-    from studio.evaluate.evaluation import check_request, endurance_lines
-    from studio.evaluate.population import evaluate_population
+    from studio.evaluate.evaluation import check_request, endurance_lines, get_user, person_scene
+    from studio.evaluate.population import distinct_bodies, evaluate_population
+    from studio.progress import Progress
+
+    from studio.evaluate.saved import saved_cells
 
     design = design_of(args)
-    layout, _, _ = check_request(args.layout, design, args.trials, args.effort)
-    with executor_from_args(args) as executor:
+    layout, task, _ = check_request(saved_cells([args.layout], design)[0], design, args.trials,
+                                    args.effort)
+    get_user(args.user, person_scene(task, design.people[0]))   # a bad user fails before the bar
+    with executor_from_args(args) as executor, \
+            Progress("evaluate", total=args.trials * len(distinct_bodies(design)),
+                     unit="trial") as bar:
+        t0 = time.perf_counter()
         pop = evaluate_population(layout.cells, design, user=args.user, trials=args.trials,
-                                  seed=args.seed, effort_model=args.effort, executor=executor)
+                                  seed=args.seed, effort_model=args.effort,
+                                  progress=bar.update_to, executor=executor)
+        wall = time.perf_counter() - t0          # what the designer waited, people and all
     several = len(design.people) > 1
-    r = pop.reduced(args.objective)
+    r = replace(pop.reduced(args.objective), wall_s=wall)
     measure = {"endurance": "endurance (s)", "strength-left": "strength left (fraction)"}.get(
         r.effort_model, "effort F")
     what = (("population " if several else "") + measure
             + (f" ({args.objective} over {len(design.people)} people)" if several else ""))
-    lines = [f"layout {layout} (design {design.name!r}, {r.user} user, {r.trials} trials, "
+    lines = [f"layout {layout} (design {design.name!r}, {r.user} user, {r.trials} "
+             f"trial{'s' if r.trials != 1 else ''}, "
              f"seed {r.seed})",
              f"{what} = {r.mean:.3f} ± {r.std:.3f} ({_effort_label(r.effort_model)})"
              + (f", 95% CI of the mean {r.ci95[0]:.3f}-{r.ci95[1]:.3f}" if r.ci95 else "")]
     lines += [f"  button {b.button + 1} {b.name!r} in cell {b.cell:2d}: F_{b.button + 1} = "
               f"{b.mean:.3f}" + (f", {b.time_s:.2f} s per transition" if b.time_s else "")
+              + (_ce_zero() if r.effort_model == "ce" and round(b.mean, 3) == 0 else "")
               for b in r.per_button]
     if r.rest_effort:
         lines.append(f"  rests between sequences: {r.rest_effort:.3f}")
@@ -329,6 +377,7 @@ def cmd_evaluate(args):
     if several:
         lines += _population_lines(pop, args.objective)
     payload = pop.to_json(args.objective) if several else r.to_json()
+    payload["wall_s"] = wall
     if design.placement:            # a design with [canvas] ranges: where the canvas was
         payload["placement"] = design.placement
         lines.insert(1, "placement " + ", ".join(f"{k} = {v:g} {_PLACEMENT_UNITS[k]}"
@@ -336,13 +385,35 @@ def cmd_evaluate(args):
     return payload, "\n".join(lines)
 
 
+def _ce_zero() -> str:
+    """Why a Consumed Endurance F_i prints as 0.000 (studio.sim.fatigue.CE_THRESHOLD)."""
+    from studio.sim.fatigue import CE_THRESHOLD
+    return (f"  (the shoulder's load stayed below Consumed Endurance's {CE_THRESHOLD * 100:g} % "
+            "threshold: Rohmert's curve predicts no fatigue there, so CE counts nothing)")
+
 _PLACEMENT_UNITS = {"distance": "m", "up": "m", "right": "m", "tilt": "deg"}
 
 
-def _grid_text(cells, canvas) -> list[str]:
-    return ["  ".join(f"{x.effort_mean:6.3f}" if x.effort_mean is not None else "unreach"
-                      for x in cells[r * canvas.cols:(r + 1) * canvas.cols])
-            for r in range(canvas.rows)]
+def _grid_text(cells, canvas, forbidden=()) -> list[str]:
+    """The cost map as text: a header of columns, then one line per row (top, middle,
+    bottom for three rows, else row 0, 1, ...) of 'cell: F'; a forbidden cell's F in
+    brackets, a cell no trial pressed 'unreachable'."""
+    bad = set(forbidden)
+
+    def entry(x) -> str:
+        v = "unreachable" if x.effort_mean is None else f"{x.effort_mean:.3f}"
+        return f"{x.cell:>{len(str(canvas.n_cells - 1))}}: " + (f"[{v}]" if x.cell in bad else v)
+
+    labels = (["top", "middle", "bottom"] if canvas.rows == 3
+              else [f"row {r}" for r in range(canvas.rows)])
+    entries = [entry(x) for x in cells]
+    w = max(len(e) for e in entries) + 2
+    lw = max(len(t) for t in labels) + 2
+    lines = [" " * lw + "".join(f"{'col ' + str(k):<{w}}" for k in range(canvas.cols)).rstrip()]
+    for r in range(canvas.rows):
+        row = entries[r * canvas.cols:(r + 1) * canvas.cols]
+        lines.append(f"{labels[r]:<{lw}}" + "".join(f"{e:<{w}}" for e in row).rstrip())
+    return lines
 
 
 def cmd_costmap(args):
@@ -366,25 +437,31 @@ def cmd_costmap(args):
         wall = time.perf_counter() - t0
     cells = maps.cells
     c = design.canvas
+    forbidden = tuple(sorted(design.constraints.forbidden))
     size = task.button_sizes[0]
     if args.png:
         who = (f", population ({args.objective} over {len(design.people)} people; unreachable "
                "where anyone cannot reach)" if several else "")
         costmap_png(cells, args.png, title=f"Effort per cell, {args.user} user, "
-                    f"{size:.2f} m button{who}", trials=args.trials, seed=args.seed, canvas=c)
+                    f"{size:.2f} m button{who}", trials=args.trials, seed=args.seed, canvas=c,
+                    forbidden=forbidden)
     unreachable = [x.cell for x in cells if x.effort_mean is None]
-    head = (f"effort of one press from rest of a {size:.2f} m button, design "
-            f"{design.name!r} (rows top to bottom, user's left first)")
+    head = (f"effort F of one press from rest of a {size:.2f} m button, design "
+            f"{design.name!r} (F, lower is better; rows top to bottom, the user's left first; "
+            "'cell: F')")
     if several:
         head += (f", population ({args.objective} over {len(design.people)} people; a cell "
                  "anyone cannot reach is unreachable)")
-    lines = [head + ":", *_grid_text(cells, c)]
+    lines = [head + ":", *_grid_text(cells, c, forbidden)]
     if several:
         for pm in maps.people:
             lines += [f"person {pm.person.name!r} (share {pm.share:.2f})"
                       + (f", cannot reach cells {','.join(map(str, pm.unreachable))}"
                          if pm.unreachable else ", reaches every cell") + ":",
-                      *_grid_text(pm.cells, c)]
+                      *_grid_text(pm.cells, c, forbidden)]
+    if forbidden:
+        lines.append(f"[...]: forbidden cell (constraints.forbidden {','.join(map(str, forbidden))}"
+                     "): no button may use it; the value is what a press there would cost")
     lines.append(f"mean success {sum(x.success_rate for x in cells) / n:.0%}"
                  + (f", unreachable cells {','.join(map(str, unreachable))}" if unreachable
                     else "") + f", wall {wall:.2f} s")
@@ -410,6 +487,48 @@ def cmd_design(args):
     path.write_text(TEMPLATE, encoding="utf-8")
     return ({"written": str(path)},
             f"wrote {path}; edit it, then: python -m studio design check {path}")
+
+
+def cmd_export(args):
+    """`export`: the layout as .glb (``studio.design.export_glb``) or the layout JSON."""
+    from studio.design.export_glb import FRAME, layout_glb, panel_pose
+    from studio.design.space import LayoutSpace
+
+    from studio.evaluate.saved import saved_cells
+
+    design = design_of(args)
+    cells = LayoutSpace(design).parse(saved_cells([args.layout], design)[0])
+    out = Path(args.out)
+    if out.suffix.lower() == ".glb":
+        data = layout_glb(cells, design, args.name)
+        kind = "glTF 2.0 binary"
+    else:
+        from studio.app.sessions import export_text
+        from studio.design.geometry import Layout
+        data = export_text(Layout.of(cells, design.canvas), design, args.name).encode("utf-8")
+        kind = "layout JSON"
+    try:
+        out.write_bytes(data)
+    except OSError as exc:
+        raise StudioError(f"--out {args.out!r} cannot be written ({exc.strerror}); expected a "
+                          "writable file") from None
+    pose = panel_pose(cells, design)
+    c = pose.canvas_centre
+    lines = [f"wrote {out} ({kind}, {len(data):,} bytes): layout {','.join(map(str, cells))} "
+             f"of design {design.name!r}"]
+    if kind.startswith("glTF"):
+        lines.append(f"frame: {FRAME}")
+        lines.append(f"  canvas {pose.width:.3f} x {pose.height:.3f} m, centre ({c[0]:+.3f}, "
+                     f"{c[1]:+.3f}, {c[2]:+.3f}) m, tilt {design.canvas.tilt:g} deg")
+        lines += [f"  {b.name} (cell {b.cell}, {b.size:.3f} m): ({b.position[0]:+.3f}, "
+                  f"{b.position[1]:+.3f}, {b.position[2]:+.3f}) m" for b in pose.buttons]
+    payload = {"out": str(out), "format": "glb" if kind.startswith("glTF") else "json",
+               "bytes": len(data), "layout": list(cells), "design": design.ident(),
+               "frame": FRAME, "canvas": {"width_m": pose.width, "height_m": pose.height,
+                                          "centre_m": list(c), "tilt_deg": design.canvas.tilt},
+               "buttons": [{"name": b.name, "cell": b.cell, "size_m": b.size,
+                            "position_m": list(b.position)} for b in pose.buttons]}
+    return payload, "\n".join(lines)
 
 
 def cmd_optimize(args):
@@ -451,7 +570,7 @@ def cmd_serve(args) -> int:
 
 
 COMMANDS = {"serve": cmd_serve, "evaluate": cmd_evaluate, "optimize": cmd_optimize,
-            "compare": cmd_compare, "costmap": cmd_costmap, "placement": cmd_placement, "train-motion": cmd_train_motion,
+            "compare": cmd_compare, "costmap": cmd_costmap, "placement": cmd_placement, "export": cmd_export, "train-motion": cmd_train_motion,
             "bench": cmd_bench, "design": cmd_design, "validate": cmd_validate,
             **_BUDGET_COMMANDS}
 
