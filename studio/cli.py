@@ -313,8 +313,12 @@ def _stdout_to_stderr():
 
 
 def _effort_label(model: str) -> str:
+    """What the figure is, which way is better and what it compares with."""
+    from studio.design.measures import cost_sign
     from studio.evaluate.evaluation import effort_label
-    return effort_label(model)
+    better = "lower is better" if cost_sign(model) > 0 else "higher is better"
+    return (f"{effort_label(model)}; {better}; comparable between layouts scored by the same "
+            "simulated user and task")
 
 
 def _population_lines(pop, objective: str) -> list[str]:
@@ -370,8 +374,8 @@ def cmd_evaluate(args):
               for b in r.per_button]
     if r.rest_effort:
         lines.append(f"  rests between sequences: {r.rest_effort:.3f}")
-    lines.append(f"success {r.success_rate:.0%}, completion {r.completion_time_s:.2f} s, "
-                 f"wall {r.wall_s:.2f} s")
+    lines.append(f"success {r.success_rate:.0%} of trials (higher is better), completion time "
+                 f"{r.completion_time_s:.2f} s (lower is better), wall {r.wall_s:.2f} s")
     if not several:
         lines += endurance_lines(r.endurance)
     if several:
