@@ -47,12 +47,17 @@ def same_all(xs, ys) -> bool:
 
 
 @pytest.fixture(scope="module")
-def full():
-    """Every person's full rollouts of LAYOUTS: the numbers today's path gives."""
+def ex():
+    """Two local workers for the module (their scenes stay built between tests)."""
+    with LocalExecutor(2) as executor:
+        yield executor
+
+
+@pytest.fixture(scope="module")
+def full(ex):
+    """Every person's full rollouts of LAYOUTS: the numbers the batch path gives."""
     assert len(LAYOUTS) == TREE_MIN_BATCH
-    with LocalExecutor(2) as ex:
-        pops = evaluate_populations(LAYOUTS, THREE_PEOPLE, trials=TRIALS, seed=SEED,
-                                    executor=ex)
+    pops = evaluate_populations(LAYOUTS, THREE_PEOPLE, trials=TRIALS, seed=SEED, executor=ex)
     return {pop.layout: pop for pop in pops}
 
 
@@ -70,10 +75,9 @@ def assert_same_people(got, want) -> None:
         assert g.share == w.share
 
 
-def test_each_persons_tree_gives_the_numbers_of_full_rollouts(full):
-    with LocalExecutor(2) as ex:
-        got = list(stream_population_tree(LAYOUTS, THREE_PEOPLE, trials=TRIALS, seed=SEED,
-                                          executor=ex))
+def test_each_persons_tree_gives_the_numbers_of_full_rollouts(full, ex):
+    got = list(stream_population_tree(LAYOUTS, THREE_PEOPLE, trials=TRIALS, seed=SEED,
+                                      executor=ex))
     assert sorted(d.layout for d in got) == sorted(LAYOUTS)
     assert [d.layout for d in got] == LAYOUTS              # the tree's order: lexicographic
     for d in got:
@@ -83,30 +87,27 @@ def test_each_persons_tree_gives_the_numbers_of_full_rollouts(full):
     assert len({a, b, c}) == 3                               # three bodies, three efforts
 
 
-@pytest.mark.parametrize("objective", ["mean", "worst"])
-def test_the_objective_scores_a_population_batch_through_the_tree(full, objective, tmp_path):
+def test_the_objective_scores_a_population_batch_through_the_tree(full, ex, tmp_path):
     """The objective's scores of a batch of TREE_MIN_BATCH layouts are the population
-    figures of the full rollouts; the trials go to the store under each person's keys,
-    and a second objective reads them all back without simulating."""
+    figures of the full rollouts under ``mean``; the trials go to the store under each
+    person's keys, and an objective under ``worst`` reads them all back without
+    simulating and scores the worst-off person's figures."""
     asked = random.Random(5).sample(LAYOUTS, len(LAYOUTS))
-    with Store(tmp_path / "studio.sqlite") as store, LocalExecutor(2) as ex:
-        obj = Objective(THREE_PEOPLE, trials=TRIALS, seed=SEED, objective=objective,
-                        store=store, executor=ex)
-        scores = obj.score_many(asked)
-        for lay, s in zip(asked, scores):
-            want = full[lay].reduced(objective)
-            assert same(s.effort, want.mean), lay
-            assert same_all(s.per_button, [b.mean for b in want.per_button])
-            assert s.success_rate == want.success_rate
-        assert obj.evaluations == len(LAYOUTS) and sorted(obj.simulated) == sorted(LAYOUTS)
-        best = min(LAYOUTS, key=lambda lay: (full[lay].reduced(objective).mean, lay))
-        assert obj.best_layout == best and same(obj.best_effort, full[best].figure(objective))
+    with Store(tmp_path / "studio.sqlite") as store:
+        for objective in ("mean", "worst"):
+            obj = Objective(THREE_PEOPLE, trials=TRIALS, seed=SEED, objective=objective,
+                            store=store, executor=ex)
+            for lay, s in zip(asked, obj.score_many(asked)):
+                want = full[lay].reduced(objective)
+                assert same(s.effort, want.mean), (objective, lay)
+                assert same_all(s.per_button, [b.mean for b in want.per_button])
+                assert s.success_rate == want.success_rate
+            best = min(LAYOUTS, key=lambda lay: (full[lay].figure(objective), lay))
+            assert obj.best_layout == best and same(obj.best_effort, full[best].figure(objective))
+            assert obj.evaluations == len(LAYOUTS)
+            assert sorted(obj.simulated) == (sorted(LAYOUTS) if objective == "mean" else [])
         task = get_task(THREE_PEOPLE)
         back = run_trials(None, [(lay, [SEED + k for k in range(TRIALS)],
                                   TrialSpec.of(task, "planner", p))
                                  for lay in LAYOUTS for p in THREE_PEOPLE.people], store=store)
         assert all(h == TRIALS for h in back.store_hits)
-        again = Objective(THREE_PEOPLE, trials=TRIALS, seed=SEED, objective=objective,
-                          store=store, executor=ex)
-        assert [s.effort for s in again.score_many(asked)] == [s.effort for s in scores]
-        assert again.simulated == [] and again.evaluations == len(LAYOUTS)

@@ -139,7 +139,7 @@ def _here(fn, items, cancel) -> Iterator[tuple[int, object]]:
             yield i, result
 
 
-def _map(executor, fn, items: list, here: bool, cancel) -> Iterator[tuple[int, object]]:
+def map_tasks(executor, fn, items: list, here: bool, cancel) -> Iterator[tuple[int, object]]:
     """``(index, fn(item))`` as tasks finish: in this process (``here``) or on ``executor``."""
     if here:
         yield from _here(fn, items, cancel)
@@ -237,7 +237,7 @@ def stream_trials(spec: TrialSpec | None, requests: Sequence[tuple], executor=No
 
     try:
         yield from ready()
-        for i, results in _map(executor, layout_trials, items, here, cancel):
+        for i, results in map_tasks(executor, layout_trials, items, here, cancel):
             j = owner[i]
             for r in results:
                 have[j][r.seed] = r
@@ -341,7 +341,7 @@ def stream_tree(spec: TrialSpec, layouts: Iterable[Sequence[int]], seeds: Sequen
     presses = sum(len(c) for c in chunks) * len(seeds) * task.presses_per_trial
     waiting: dict[int, list] = {}
     nxt = 0
-    for i, results in _map(executor, tree_chunk, items, runs_here(executor, presses), cancel):
+    for i, results in map_tasks(executor, tree_chunk, items, runs_here(executor, presses), cancel):
         waiting[i] = results
         while nxt in waiting:
             for lay, rs in zip(chunks[nxt], waiting.pop(nxt)):

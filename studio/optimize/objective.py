@@ -32,10 +32,11 @@ mean). No prefix tree is used then (no two evaluations share a seed).
 Populations: on a design whose ``[[people]]`` are more than the default body, a
 layout's score is the population figure under ``objective`` (``mean``: share-weighted
 mean F over people; ``worst``: the worst-off person's F), each person on the same trial
-seeds (the numbers of ``studio.evaluate.population.score_population``). A batch's
-layouts are then simulated as full rollouts, every person and layout in one batch on
-the executor (``population.stream_populations``; the prefix tree simulates one body),
-and fresh seeds are refused.
+seeds (the numbers of ``studio.evaluate.population.score_population``). A batch of
+``TREE_MIN_BATCH`` or more new layouts goes through one prefix tree per distinct body
+(``studio.evaluate.population_tree``: the same seeds, the numbers of full rollouts); a
+smaller one is simulated as full rollouts, every person and layout in one batch on the
+executor (``population.stream_populations``). Fresh seeds are refused.
 """
 
 from __future__ import annotations
@@ -301,7 +302,7 @@ class Objective:
     def _simulate(self, layouts: list[tuple[int, ...]]) -> None:
         t0 = time.perf_counter()
         try:
-            if len(layouts) >= TREE_MIN_BATCH and not self.population:
+            if len(layouts) >= TREE_MIN_BATCH:
                 self._simulate_tree(layouts)
             else:
                 self._simulate_batch(layouts)
@@ -336,11 +337,38 @@ class Objective:
         The tree shares the segments of plan steps that ask for the same cells; the
         buttons are drawn without collision, so a layout's trial does not depend on the
         cells of buttons it has not pressed yet, and every plan (sequences, counts,
-        rests, all buttons shown) is exact through it.
+        rests, all buttons shown) is exact through it. A population: one tree per
+        distinct body (``_simulate_population_tree``).
         """
+        if self.population:
+            self._simulate_population_tree(layouts)
+            return
         seeds = [self.seed + k for k in range(self.trials)]
         tree_map(layouts, self.task, self.user, seeds, self._tree_done,
                  cancel=self.cancel, workers=self.workers, executor=self.executor)
+        if self.cancelled():
+            raise Cancelled()
+
+    def _simulate_population_tree(self, layouts: list[tuple[int, ...]]) -> None:
+        """Every person's trials of many layouts through one prefix tree per distinct body
+        (the store read and written there), each layout recorded by its population figure
+        in the tree's order; on ``executor`` (None: local worker processes, as ``tree_map``)."""
+        from studio.evaluate.population import check_objective
+        from studio.evaluate.population_tree import stream_population_tree
+        check_objective(self.objective)
+        own = self.executor is None
+        ex = LocalExecutor(self.workers) if own else self.executor
+        try:
+            for done in stream_population_tree(layouts, self.design, self.user, self.trials,
+                                               self.seed, self.effort_model, self.store,
+                                               executor=ex, cancel=self.cancel):
+                if done.simulated:
+                    self.simulated.append(done.layout)
+                self._record(LayoutScore.of(done.population.reduced(self.objective),
+                                            self._frequencies))
+        finally:
+            if own:
+                ex.close()
         if self.cancelled():
             raise Cancelled()
 
