@@ -486,6 +486,12 @@ def bench_table(b: dict) -> str:
         "replay_frame_s": lambda v: ("studio, replay frame (pose, tendon paths, viser update)",
                                      _value(v, 1e3, " ms")),
         "rl_trial_s": lambda v: ("RL user, one three-button trial", _value(v, 1e3, " ms")),
+        "exhaustive_population": lambda v: (
+            f"exhaustive search, first {v['layouts']} layouts, {v['people']} people against "
+            f"one body ({v['workers']} workers)",
+            f"{v['three_people_s']:.1f} s against {v['one_body_s']:.1f} s = "
+            f"**{v['ratio_per_person']:.2f}x** per body (CPU time "
+            f"{v['cpu_ratio_per_person']:.2f}x)"),
         "cluster": lambda v: (
             f"exhaustive search of {v['layouts']} layouts, Ray (local cluster) against local "
             f"processes, {v['workers']} workers",
@@ -893,3 +899,31 @@ def render_placement_bench(d: dict) -> dict[str, str]:
 
 register(Section("placement_bench", "bench --only placement: the map against one evaluation",
                  run_placement_bench, render_placement_bench))
+
+
+# -- a population's exhaustive search through the prefix tree (issue 19, item 7) ---------------
+
+def run_population_tree_bench(r: Runner) -> dict:
+    return r.studio("bench", "--only", "population-tree")
+
+
+def render_population_tree_bench(d: dict) -> dict[str, str]:
+    p = d["exhaustive_population"]
+    before = (f"; the same people as full rollouts, the path before the tree, "
+              f"{p['batch_layouts_per_s']:.1f} layouts/s (first {p['batch_layouts']} layouts)"
+              if p.get("batch_layouts_per_s") else "")
+    return {"summary": (f"the exhaustive search's first {p['layouts']} layouts on "
+                        f"{p['workers']} workers took {p['three_people_s']:.1f} s for the "
+                        f"{p['people']} people ({p['three_people_layouts_per_s']:.1f} layouts/s) "
+                        f"against {p['one_body_s']:.1f} s for the model as built "
+                        f"({p['one_body_layouts_per_s']:.1f} layouts/s): {p['ratio']:.2f}x, "
+                        f"**{p['ratio_per_person']:.2f}x per body** in wall time, "
+                        f"{p['cpu_ratio_per_person']:.2f}x in CPU time (median of {p['repeats']} "
+                        f"alternating rounds after a cold one; load average "
+                        f"{p['load_average']['before']:.1f} before, "
+                        f"{p['load_average']['after']:.1f} after){before}")}
+
+
+register(Section("population_tree_bench", "bench --only population-tree: exhaustive search over "
+                 "three people against one body", run_population_tree_bench,
+                 render_population_tree_bench))

@@ -348,6 +348,25 @@ def _population(repeats: int, out: dict, lines: list[str]) -> None:
                  f"{r['ratio']:.2f}x (median of {r['population_s']['repeats']} rounds)")
 
 
+def _population_tree(repeats: int, out: dict, lines: list[str]) -> None:
+    from studio.optimize.bench_hooks import exhaustive_population_ratio
+    r = exhaustive_population_ratio(repeats=min(repeats, 2))
+    out["exhaustive_population"] = r
+    before = (f"; as full rollouts (the path before the tree, first {r['batch_layouts']} "
+              f"layouts) {r['batch_layouts_per_s']:.1f} layouts/s"
+              if r["batch_layouts_per_s"] else "")
+    lines.append(f"exhaustive search, first {r['layouts']} layouts on {r['workers']} workers: "
+                 f"{r['people']} people ({r['bodies']} bodies) {r['three_people_s']:.1f} s "
+                 f"against one body {r['one_body_s']:.1f} s = {r['ratio']:.2f}x = "
+                 f"{r['ratio_per_person']:.2f}x per body (CPU time {r['cpu_ratio']:.2f}x = "
+                 f"{r['cpu_ratio_per_person']:.2f}x per body; "
+                 f"{r['three_people_layouts_per_s']:.1f} against "
+                 f"{r['one_body_layouts_per_s']:.1f} layouts/s; median of "
+                 f"{r['repeats']} rounds after a first, cold one{before}; load average "
+                 f"{r['load_average']['before']:.1f} before, {r['load_average']['after']:.1f} "
+                 "after)")
+
+
 #: The 4 x 8 examples of docs/designs (the bench times their cost map and exhaustive search).
 PANEL = "settings-panel.toml"
 PANEL_EDGES = "settings-panel-edges.toml"
@@ -488,6 +507,7 @@ def _placement(repeats: int, out: dict, lines: list[str]) -> None:
 
 _SECTION_FUNCS: dict[str, Callable] = {
     "physics": _physics, "planner": _planner, "bodies": _bodies, "population": _population,
+    "population-tree": _population_tree,
     "all-cores": _all_cores, "costmap": _costmap, "tree": _tree, "design-4x8": _design_4x8,
     "rl-trial": _rl_trial, "cluster": _cluster, "long-task": _long_task,
     "placement": _placement,

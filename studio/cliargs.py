@@ -18,9 +18,9 @@ from studio.lifetime import exit_status, ignore_signals, signal_name
 #: Trial seeds: numpy's generators take non-negative integers; 32 bits keep every
 #: derived seed (SB3, numpy's legacy seeding) valid.
 #: The sections of `bench`, in the order they run (its --only choices).
-BENCH_SECTIONS = ("physics", "planner", "bodies", "population", "all-cores", "costmap", "tree",
-                  "design-4x8", "rl-training", "exhaustive", "bo", "ui-agent", "drag", "replay",
-                  "rl-trial", "cluster", "long-task", "placement")
+BENCH_SECTIONS = ("physics", "planner", "bodies", "population", "population-tree", "all-cores",
+                  "costmap", "tree", "design-4x8", "rl-training", "exhaustive", "bo", "ui-agent",
+                  "drag", "replay", "rl-trial", "cluster", "long-task", "placement")
 #: The population figures over a design's people (``--objective``): mean (share-weighted
 #: mean of each person's mean F, the default) and worst (the worst-off person's mean F).
 OBJECTIVES = ("mean", "worst")
