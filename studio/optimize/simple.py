@@ -79,7 +79,8 @@ class Exhaustive(Optimizer):
     """Every feasible layout (``LayoutSpace.enumerate``, lexicographic) in one batch.
 
     The objective simulates a batch this large through the shared-prefix tree
-    (``studio.optimize.objective.tree_map``) split over the cores. A design with more
+    (``studio.optimize.objective.tree_map``) split over the cores; a design's people
+    through one tree per distinct body (``studio.evaluate.population_tree``). A design with more
     than ``EXHAUSTIVE_LIMIT`` feasible layouts is refused before any work
     (``LayoutSpace.exhaustive_refusal``). A budget below the count scores the first
     ``budget`` layouts in that order (for smoke tests).
