@@ -350,7 +350,7 @@ def _population(repeats: int, out: dict, lines: list[str]) -> None:
 
 def _population_tree(repeats: int, out: dict, lines: list[str]) -> None:
     from studio.optimize.bench_hooks import exhaustive_population_ratio
-    r = exhaustive_population_ratio(repeats=min(repeats, 2))
+    r = exhaustive_population_ratio(repeats=min(repeats, 3))
     out["exhaustive_population"] = r
     before = (f"; as full rollouts (the path before the tree, first {r['batch_layouts']} "
               f"layouts) {r['batch_layouts_per_s']:.1f} layouts/s"
