@@ -8,7 +8,7 @@ import pytest
 STUDIO = Path(__file__).resolve().parents[1] / "studio"
 # Lowest first. errors and progress are shared utilities every stage may use.
 LAYERS = ["design", "sim", "users", "evaluate", "optimize", "app"]
-SHARED = {"errors", "progress", "cliargs", "lifetime"}
+SHARED = {"errors", "progress", "cliargs", "lifetime", "glossary"}
 # Top-level modules a layer may use besides the stages below it: the studio's Compare tab
 # offers the report (studio/report.py, built over evaluate) as a download.
 ALSO = {"app": {"report"}}
