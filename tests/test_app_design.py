@@ -257,12 +257,12 @@ def test_camera_presets_and_labels_follow_the_designs_canvas(app):
     for name, (pos, look) in VIEWS.items():                # the method's canvas: as tuned
         assert np.allclose(view_of(name, app.scene), (pos, look), atol=1e-9)
     open_panel(app)
-    pos, look = view_of("User", app.scene)
+    pos, look = view_of("Over the shoulder", app.scene)
     shift = app.scene.canvas_centre - app.scene.reference_point
     assert shift[2] == pytest.approx(-0.15) and shift[1] == pytest.approx(0.08)   # lower, nearer
-    assert np.allclose(look - VIEWS["User"][1], shift)
+    assert np.allclose(look - VIEWS["Over the shoulder"][1], shift)
     # 0.80 m wide, 1.25 times the method's 0.64 m: the camera 1.25 times as far away.
-    p0, l0 = (np.asarray(v) for v in VIEWS["User"])
+    p0, l0 = (np.asarray(v) for v in VIEWS["Over the shoulder"])
     assert np.allclose(pos - look, (p0 - l0) * 1.25)
     assert label_scale(0.10) == 1.4 and label_scale(0.04) < label_scale(0.08) < 1.4
 

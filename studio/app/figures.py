@@ -19,6 +19,7 @@ import numpy as np
 
 from studio.app.endurance import REGIONS, STRENGTH_UNIT, minutes_text
 from studio.app.replay import Replay, bin_size, binned
+from studio.glossary import muscle_label
 from studio.sim.scene import MUSCLES
 
 #: Passed to viser's ``add_plotly(config=...)``: a slim toolbar without the logo.
@@ -42,6 +43,7 @@ SENT = np.float32
 REGION_COLORS = {"shoulder": "#3366cc", "elbow": "#dc9a1f", "wrist": "#2ca02c"}
 GAVE_OUT_COLOR = "#8e44ad"
 C_EFF_LABEL = "C_eff = ‖MA − TL‖ (fraction of MVC)"
+C_EFF_NOTE = "lower is better"
 F_LABEL = "F per trial (sum of C_eff)"
 MAX_LABELLED_PRESSES = 12     # more presses than this: markers without their text
 MUSCLE_FONT_PX = 10
@@ -106,8 +108,10 @@ def heatmap_figure(replay: Replay, name: str, t: float):
 
     k, x = replay_bins(replay)
     z = binned(replay.quantity(name), k).T.astype(SENT)
+    labels = [muscle_label(m) for m in MUSCLES]      # hover: the code and its plain name
     fig = go.Figure(go.Heatmap(
-        z=z, x=x, y=list(MUSCLES), colorscale="Viridis", zmin=0,
+        z=z, x=x, y=labels, colorscale="Viridis", zmin=0,
+        hovertemplate=f"%{{y}}<br>t = %{{x:.2f}} s<br>{name} = %{{z:.3f}}<extra></extra>",
         zmax=replay.scale(name),
         colorbar=dict(thickness=10, len=1.0, x=1.02, xpad=4,
                       title=dict(text=COLORBAR_TITLES[name], side="right", font=dict(size=10)))))
@@ -115,7 +119,8 @@ def heatmap_figure(replay: Replay, name: str, t: float):
         title=_title(f"{name} per muscle{_per(k)}"), margin=REPLAY_MARGIN, height=420,
         shapes=[_playhead(t), *_gave_out(replay)], annotations=_gave_out_label(replay),
         xaxis=dict(title=_axis_title("time (s)"), range=time_range(replay)),
-        yaxis=dict(tickfont=dict(size=MUSCLE_FONT_PX), autorange="reversed", dtick=1))
+        yaxis=dict(tickfont=dict(size=MUSCLE_FONT_PX), autorange="reversed", dtick=1,
+                   tickmode="array", tickvals=labels, ticktext=list(MUSCLES)))
     return fig
 
 
@@ -137,7 +142,8 @@ def effort_figure(replay: Replay, t: float):
             cliponaxis=False, marker=dict(color=PLAYHEAD_COLOR, size=9 if labelled else 5,
                                           symbol="diamond")))
     fig.update_layout(
-        title=_title(f"C_eff(t), F = {replay.effort:.3f} (sum over control steps){_per(k)}"),
+        title=_title(f"C_eff(t), F = {replay.effort:.3f} (sum over control steps; "
+                     f"{C_EFF_NOTE}){_per(k)}"),
         margin=REPLAY_MARGIN, height=260, showlegend=False,
         shapes=[_playhead(t), *_gave_out(replay)], annotations=_gave_out_label(replay),
         xaxis=dict(title=_axis_title("time (s)"), range=time_range(replay)),

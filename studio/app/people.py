@@ -27,6 +27,7 @@ from studio.app.endurance import (
 )
 from studio.design.design import Design, DesignError, Person, design_from_data
 from studio.evaluate.population import Population
+from studio.glossary import COMPARABLE, DIRECTION
 from studio.sim.scene import person_scale
 
 ARMS = ("right", "left")
@@ -116,11 +117,12 @@ def worst_index(population: Population) -> int:
 
 
 def population_markdown(population: Population, objective: str, selected: int) -> str:
-    """Each person's F beside the population figure; the worst-off person in red, the
+    """Each person's F beside the population figure; the worst-off person in red (only
+    where there are several people: one person alone is nobody's worst-off), the
     selected one marked with an arrow. On a long task (or with fatigue acting) each
     person's endurance and strength left at the end follow, one line each, with units and
     which way is better (a list: the panel is too narrow for two more columns)."""
-    worst = worst_index(population)
+    worst = worst_index(population) if len(population.people) > 1 else -1   # nobody alone
     rows, lines = [], []
     for i, p in enumerate(population.people):
         ev = p.evaluation
@@ -142,5 +144,7 @@ def population_markdown(population: Population, objective: str, selected: int) -
         + "\n".join(lines))
     return (f"**Population F = {figure:.3f}** ({objective}: {what}; F is the {F_UNIT}) · mean "
             f"{population.mean:.3f} · worst {population.worst.evaluation.mean:.3f}\n\n"
-            "| Person | Arm | Share | F | Presses |\n|---|---|---|---|---|\n" + "\n".join(rows)
+            f"<small>{COMPARABLE[0].upper()}{COMPARABLE[1:]}. Share: the person's weight in "
+            "the population.</small>\n\n"
+            f"| Person | Arm | Share | F ({DIRECTION['F']}) | Presses |\n|---|---|---|---|---|\n" + "\n".join(rows)
             + long)

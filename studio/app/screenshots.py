@@ -18,6 +18,9 @@ walkthrough and writes PNGs to ``static/screenshots/``:
                      person's F beside the population figure, the worst-off person in
                      red, the left-handed woman's arm drawn (``--only people`` takes
                      just this one)
+10. ``eyes.png``     the user's view on the settings panel with the cost map: the camera
+                     at the person's eye point looking at the canvas centre, every cell
+                     in sight, the control panel folded (``--only eyes`` takes just this one)
 """
 
 from __future__ import annotations
@@ -109,6 +112,37 @@ def take_people(out: Path = OUT) -> list[Path]:
                 app.set_view(client, "Front")          # both shoulders in view
                 page.get_by_text("Population F =", exact=False).wait_for(timeout=30_000)
                 path = _shot(page, out / "people.png", 2.5)
+                browser.close()
+        finally:
+            app.stop()
+    return [path]
+
+
+def take_eyes(out: Path = OUT) -> list[Path]:
+    """10. The user's view of the 4 x 8 settings panel, the cost map on."""
+    from playwright.sync_api import sync_playwright
+
+    from studio.app.server import StudioApp
+    from studio.app.view import EYES
+    from studio.design.design import load_design
+
+    out.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory() as tmp:
+        app = StudioApp(port=_free_port(), sessions_dir=tmp, design=load_design(PANEL),
+                        design_source=PANEL.name)
+        try:
+            app.scene_ready.wait(120)
+            app.wait_idle(120)
+            with sync_playwright() as p:
+                browser = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+                page, client = _open_page(app, browser)
+                page.get_by_role("button", name=EYES, exact=True).click()
+                page.get_by_label("Cost map overlay").check()
+                _wait(lambda: app.state.costmap is not None, 300, "the cost map")
+                # The floating panel would cover the canvas's right columns: fold it up,
+                # as a designer does with its "minimize" button to look.
+                page.get_by_role("button", name="Minimize panel").first.click()
+                path = _shot(page, out / "eyes.png", 2.5)
                 browser.close()
         finally:
             app.stop()
@@ -221,7 +255,7 @@ def take(out: Path = OUT, job_budget: int = 30) -> list[Path]:
                 page.get_by_role("tab", name="Design").click()
                 page.get_by_text("Design settings panel (hash", exact=False).wait_for(
                     timeout=30_000)
-                app.set_view(client, "User")          # the preset follows the canvas
+                app.set_view(client, "Over the shoulder")          # the preset follows the canvas
                 select("Button", "3: menu")
                 shot("design.png", 2.5)
                 browser.close()
@@ -235,13 +269,17 @@ def main(argv: list[str] | None = None) -> int:
                                 description="write the studio's README screenshots")
     p.add_argument("--out", default=str(OUT))
     p.add_argument("--job-budget", type=int, default=30)
-    p.add_argument("--only", choices=("people",), help="take just this screenshot")
+    p.add_argument("--only", choices=("people", "eyes"), help="take just this screenshot")
     args = p.parse_args(argv)
     if args.only == "people":
         take_people(Path(args.out))
         return 0
+    if args.only == "eyes":
+        take_eyes(Path(args.out))
+        return 0
     take(Path(args.out), args.job_budget)
     take_people(Path(args.out))
+    take_eyes(Path(args.out))
     return 0
 
 

@@ -103,11 +103,18 @@ class StudioApp:
         return f"http://{host}:{self.port}"
 
     def set_view(self, client, name: str) -> None:
-        """Put one browser tab's camera at a preset view ('User', 'Side', 'Front') of the
-        design's canvas."""
-        from studio.app.view import view_of
-        pos, look = view_of(name, self.scene)
+        """Put one browser tab's camera at a preset view (``view.VIEWS``: the user's eyes,
+        over the shoulder, side, front) of the design's canvas."""
+        from studio.app.view import DEFAULT_FOV, EYES, eyes_view, view_of
+        with self.lock:
+            scene = self.scene
+            eye_scene = self.drawing.scene if self.drawing is not None else None
+        pos, look = view_of(name, scene, eye_scene, client.camera)
+        fov = DEFAULT_FOV
+        if name == EYES and scene is not None:
+            pos, look, fov = eyes_view(scene, eye_scene, client.camera)
         with client.atomic():
+            client.camera.fov = float(fov)
             client.camera.up_direction = (0.0, 0.0, 1.0)
             client.camera.position = pos
             client.camera.look_at = look

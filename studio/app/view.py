@@ -60,21 +60,86 @@ UNREACHABLE_COLOR = (60, 60, 66)   # a cost-map cell the person cannot reach
 
 # Camera presets: (position, look_at) in world metres, for the method's canvas (a design's
 # canvas elsewhere moves both by as much: ``view_of``). The body faces -y, right is -x.
+# "User's eyes" is not a fixed pose: the camera sits at the person's eye point and looks
+# at the canvas centre (``eyes_view``), so the canvas is seen as the user sees it.
+EYES = "User's eyes"
 VIEWS = {
-    "User": ((-0.40, 0.58, 1.87), (-0.13, -0.46, 1.50)),
+    EYES: ((0.0, 0.029, 1.6612), (0.0, -0.551, 1.6612)),    # the method's eye and canvas
+    "Over the shoulder": ((-0.40, 0.58, 1.87), (-0.13, -0.46, 1.50)),
     "Side": ((-1.55, -0.30, 1.65), (-0.05, -0.25, 1.45)),
     "Front": ((0.25, -1.75, 1.75), (-0.05, -0.25, 1.45)),
 }
-DEFAULT_VIEW = "User"
+DEFAULT_VIEW = "Over the shoulder"
 
 
-def view_of(name: str, scene: Scene | None) -> tuple[np.ndarray, np.ndarray]:
-    """A camera preset (position, look_at) for the scene's canvas: looking as far off as its
-    centre lies from the method's canvas centre (``scene.reference_point``), from as much
-    farther as the canvas is larger than the method's."""
+def eye_point(scene: Scene) -> np.ndarray:
+    """The person's eye point (world metres): the scene's ``eye`` site, the arm at rest."""
+    data = scene.make_data()
+    scene.set_posture(data, scene.rest_z)
+    return scene.eye(data)
+
+
+DEFAULT_FOV = np.radians(75.0)    # viser's vertical field of view
+EYES_MARGIN_PX = 12               # the canvas's edges stay this far inside the view
+WORLD_UP = np.array([0.0, 0.0, 1.0])
+
+
+def _screen(eye, look, points, focal, width, height) -> np.ndarray:
+    """Pixel positions (x right, y down) of world points for a camera at ``eye`` looking at
+    ``look`` with the world's up, ``focal`` pixels, as viser draws them."""
+    f = (look - eye) / np.linalg.norm(look - eye)
+    x = np.cross(f, WORLD_UP)
+    x /= np.linalg.norm(x)
+    y = np.cross(f, x)
+    rel = np.asarray(points) - eye
+    zc = rel @ f
+    return np.column_stack([width / 2 + focal * (rel @ x) / zc,
+                            height / 2 + focal * (rel @ y) / zc])
+
+
+def eyes_view(scene: Scene, eye_scene: Scene | None = None,
+              camera=None) -> tuple[np.ndarray, np.ndarray, float]:
+    """(position, look_at, vertical field of view) of the user's view: the eye point of
+    ``eye_scene`` (the drawn person's; default ``scene``) looking at the centre of
+    ``scene``'s canvas. The field of view is viser's, widened if it must be (a large or
+    near canvas, a narrow window: ``camera``'s image size) until every corner of the
+    canvas is in view."""
+    eye = eye_point(eye_scene or scene)
+    centre = np.asarray(scene.canvas_centre, dtype=float)
+    width = float(getattr(camera, "image_width", 0) or 0)
+    height = float(getattr(camera, "image_height", 0) or 0)
+    if camera is None or width <= 0 or height <= 0:
+        return eye, centre, float(DEFAULT_FOV)
+    c = scene.canvas
+    corners = scene.uv_to_world([(su * c.width / 2, sv * c.height / 2)
+                                 for su in (-1, 1) for sv in (-1, 1)])
+
+    def fits(fov: float) -> bool:
+        px = _screen(eye, centre, corners, height / 2 / np.tan(fov / 2), width, height)
+        m = EYES_MARGIN_PX
+        return bool(px[:, 0].min() >= m and px[:, 0].max() <= width - m
+                    and px[:, 1].min() >= m and px[:, 1].max() <= height - m)
+
+    lo, hi = float(DEFAULT_FOV), float(np.radians(150.0))
+    if fits(lo):
+        return eye, centre, lo
+    for _ in range(40):                      # the narrowest field of view that fits
+        mid = (lo + hi) / 2
+        lo, hi = (lo, mid) if fits(mid) else (mid, hi)
+    return eye, centre, hi
+
+
+def view_of(name: str, scene: Scene | None, eye_scene: Scene | None = None,
+            camera=None) -> tuple[np.ndarray, np.ndarray]:
+    """A camera preset (position, look_at) for the scene's canvas: the user's eyes
+    (``eyes_view``), or looking as far off as its centre lies from the method's canvas
+    centre (``scene.reference_point``), from as much farther as the canvas is larger
+    than the method's."""
     pos, look = (np.asarray(v, dtype=float) for v in VIEWS[name])
     if scene is None:
         return pos, look
+    if name == EYES:
+        return eyes_view(scene, eye_scene, camera)[:2]
     c = scene.canvas
     scale = max(1.0, c.width / METHOD_CANVAS.width, c.height / METHOD_CANVAS.height)
     moved = look + np.asarray(scene.canvas_centre) - np.asarray(scene.reference_point)

@@ -25,6 +25,7 @@ from studio.app.tabs.jobs import JobsTab
 from studio.app.tabs.layout import LayoutTab
 from studio.app.tabs.replay import ReplayTab
 from studio.app.tabs.sessions import SessionsTab
+from studio.glossary import glossary_markdown
 
 
 class Tabs:
@@ -43,8 +44,11 @@ class Tabs:
         for tab in self:
             with group.add_tab(tab.title, tab.icon):
                 tab.build(gui)
+        # Under every tab: what each term and muscle code means (closed until asked).
+        with gui.add_folder("Glossary", expand_by_default=False):
+            self._glossary = gui.add_markdown(glossary_markdown())
         for tab in self:
             tab.ready()
 
     def __iter__(self) -> Iterator[Tab]:
-        return iter(list(vars(self).values()))
+        return iter([t for t in vars(self).values() if isinstance(t, Tab)])

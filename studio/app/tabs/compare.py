@@ -24,6 +24,7 @@ from studio.app.jobs import config_design, config_design_name, design_config
 from studio.app.tabs.base import Tab
 from studio.app.tabs.layout import error_markdown
 from studio.errors import StudioError
+from studio.glossary import COMPARABLE, DIRECTION, figure_note
 from studio.evaluate.store import Job, StoreError
 
 DEFAULT_TRIALS = 10
@@ -85,10 +86,12 @@ class CompareTab(Tab):
                 if name not in names:
                     self.boxes.pop(name).remove()
             for d in reversed(layouts):
+                label = box_label(d)
                 if d.name not in self.boxes:
                     with self.gui_layouts:
-                        self.boxes[d.name] = gui.add_checkbox(
-                            f"{d.name} ({','.join(map(str, d.layout))})", False)
+                        self.boxes[d.name] = gui.add_checkbox(label, False)
+                elif self.boxes[d.name].label != label:      # replaced under its name
+                    self.boxes[d.name].label = label
             n = len(design.people)
             who = (f" for its {n} people (objective {app.state.objective})" if n > 1 else "")
             self.gui_intro.content = (
@@ -156,13 +159,17 @@ class CompareTab(Tab):
         layouts = res.get("layouts", [])
         names = res.get("names") or [",".join(map(str, x["layout"])) for x in layouts]
         lines = [f"**Comparison (job {job.id})**: {res.get('trials')} paired trials, "
-                 f"{res.get('user')} user, design {config_design_name(job.config)}; lower F is better"]
+                 f"{res.get('user')} user, design {config_design_name(job.config)}; lower F is better",
+                 "", f"<small>F: {figure_note('F')}; {COMPARABLE} (here: every layout on the "
+                 "same seeded trials). SD: the spread of F over the trials. Success: "
+                 f"{figure_note('success')}.</small>"]
         people = "objective" in res            # compared over the design's people
         if people:
             who = ", ".join(res.get("sample", {}).get("people", []))
             lines.append(f"over its people ({who}); F is the population's, objective "
                          f"**{res['objective']}**")
-        lines += ["", "| Layout | Cells | Mean F | SD | Success |" + (" Worst-off |" if people else ""),
+        lines += ["", f"| Layout | Cells | Mean F ({DIRECTION['F']}) | SD | Success "
+                  f"({DIRECTION['success']}) |" + (" Worst-off |" if people else ""),
                   "|---|---|---|---|---|" + ("---|" if people else "")]
         for n, x in zip(names, layouts):
             e = x["effort"]
@@ -177,7 +184,8 @@ class CompareTab(Tab):
             lines.append(f"Friedman: not defined ({f.get('note')})")
         else:
             lines.append(f"Friedman chi2({f.get('df')}) = {f['chi2']:.3f}, p = {fmt_p(f.get('p'))}")
-        lines += ["", "| A | B | mean A-B | p (Holm) | significant |", "|---|---|---|---|---|"]
+        lines += ["", "| A | B | mean A-B (F; below 0: A is less tiring) | p (Holm) | "
+                  "significant |", "|---|---|---|---|---|"]
         for w in res.get("wilcoxon", []):
             lines.append(f"| {','.join(map(str, w['a']))} | {','.join(map(str, w['b']))} | "
                          f"{w['mean_diff']:.3f} | {fmt_p(w.get('p_holm'))} | "
@@ -246,6 +254,11 @@ class CompareTab(Tab):
         if client is not None:
             client.send_file_download(path.name, path.read_bytes())
         return path
+
+
+def box_label(saved) -> str:
+    """A saved layout's checkbox: its name and its cells as saved now."""
+    return f"{saved.name} ({','.join(map(str, saved.layout))})"
 
 
 def fmt_p(p) -> str:

@@ -28,6 +28,7 @@ from studio.design.design import MAX_BUTTONS, Design
 from studio.design.geometry import Layout
 from studio.design.space import LayoutSpace
 from studio.errors import StudioError
+from studio.glossary import DIRECTION, figure_note
 from studio.evaluate.evaluation import costmap, costmap_task
 from studio.evaluate.population import body_of
 from studio.evaluate.store import Job
@@ -78,7 +79,8 @@ class LayoutTab(Tab):
             self.gui_effort = gui.add_markdown("Effort: waiting for the scene...")
         with gui.add_folder("Cost map"):
             self.gui_costmap = gui.add_checkbox("Cost map overlay", False,
-                                                hint="effort of one press from rest in each cell")
+                                                hint="F of one press from rest in each cell (sum of C_eff; lower "
+                                                     "is better)")
             self.gui_costmap.on_update(self._on_costmap_toggle)
             self.gui_costmap_legend = gui.add_html("")
         with gui.add_folder("Candidates"):
@@ -373,7 +375,7 @@ class LayoutTab(Tab):
                 f"</span><span>{rng[1]:.2f}</span></div>")
             self.gui_costmap_legend.content = (
                 f"<div style='font-size:0.8em'>F of one press from rest of a {size:.2f} m "
-                f"button{who} (planner, 1 trial){scale}{reach}</div>")
+                f"button{who} (planner, 1 trial; {figure_note('F')}){scale}{reach}</div>")
         elif not st.show_costmap:
             self.gui_costmap_legend.content = ""
 
@@ -407,10 +409,11 @@ class LayoutTab(Tab):
 
 
 def effort_markdown(out: Result, person: str | None = None) -> str:
-    """The editor's F (``person``: whose, when the design has several people)."""
+    """The editor's F (``person``: whose, when the design has several people): its unit,
+    which way is better and what it can be compared with, then each F_i and time."""
     ev = out.evaluation
     rows = "\n".join(f"| {b.name} | {b.cell} | {b.mean:.3f} | "
-                     + (f"{b.time_s:.2f} s |" if b.time_s is not None else "- |")
+                     + (f"{b.time_s:.2f} |" if b.time_s is not None else "- |")
                      for b in ev.per_button)
     ok = "every button pressed" if ev.success_rate == 1 else \
         f"**not every button was pressed** ({ev.press_rate:.0%} of presses)"
@@ -420,4 +423,13 @@ def effort_markdown(out: Result, person: str | None = None) -> str:
             + (f"**{person}** · " if person else "") + f"F: {F_UNIT} · " +
             f"layout {','.join(map(str, ev.layout))} · {ev.user} user · 1 trial · seed {ev.seed} · "
             f"{ok} · {ev.completion_time_s:.2f} s{rest} (computed in {out.wall_s * 1e3:.0f} ms)"
-            f"{long}\n\n| Button | Cell | F_i | time |\n|---|---|---|---|\n{rows}")
+            f"\n\n<small>{comparable_note(ev.user)}</small>"
+            f"{long}\n\n| Button | Cell | F_i ({DIRECTION['F_i']}) | time (s, "
+            f"{DIRECTION['time']}) |\n|---|---|---|---|\n{rows}")
+
+
+def comparable_note(user: str) -> str:
+    """What the F shown can be compared with."""
+    return (f"F is comparable only with other layouts' F scored by the same simulated user "
+            f"({user}), design and person; it is no absolute prediction of human fatigue. "
+            "Terms: the Glossary folder at the bottom of the page.")

@@ -37,6 +37,7 @@ from studio.app.figures import (
 from studio.app.replay import LONG_DEFAULT, QUANTITIES, SHORT_DEFAULT, Replay, legend_css
 from studio.app.service import compute
 from studio.app.tabs.base import Tab
+from studio.glossary import figure_note
 
 #: Replay seconds per wall second; 5x and up are time-lapses of a long task (60x: a
 #: minute of the task in a second).
@@ -81,8 +82,12 @@ class ReplayTab(Tab):
                                                             "long task's rollout"),
                                                aspect=0.75, config=PLOT_CONFIG)
         with gui.add_folder("Muscles"):
-            self.gui_colour = gui.add_dropdown("Colour muscles by", tuple(QUANTITIES),
-                                               initial_value=st.colour_by)
+            self.gui_colour = gui.add_dropdown(
+                "Colour muscles by", tuple(QUANTITIES), initial_value=st.colour_by,
+                hint="activation: how strongly each muscle is driven (fraction of maximum); "
+                     "MF: its fatigued fraction (lower is better); capacity: 1 - MF, strength "
+                     "left (higher is better); share: its share of C_eff. Hover the heatmap "
+                     "for each muscle's plain name; the Glossary folder lists them all")
             self.gui_colour.on_update(self._on_colour)
             self.gui_legend = gui.add_html(self.legend_html())
             self.gui_heat = gui.add_plotly(empty_figure("per-muscle heatmap appears after a "
@@ -104,7 +109,8 @@ class ReplayTab(Tab):
             need = len(replay.sequence)
             self.gui_summary.content = (
                 f"**{replay.user}** user on layout {','.join(map(str, replay.layout))}: "
-                f"{replay.duration:.2f} s, {pressed}/{need} presses, F = {replay.effort:.3f}"
+                f"{replay.duration:.2f} s, {pressed}/{need} presses, F = {replay.effort:.3f} "
+                f"({figure_note('F')}; compare only with the same user's F)"
                 f"\n\n{BUTTON_LEGEND}")
             self.gui_time.max = round(replay.duration, 2)
             self.gui_time.value = 0.0

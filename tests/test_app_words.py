@@ -1,0 +1,176 @@
+"""Issue 21 in the studio, in a real browser (Debian's chromium, a real viser server):
+every figure says its unit, which way is better and what it compares with; the glossary;
+the user's-eye view with no cell hidden; and the studio defects found on the way, each
+with a test that failed before its fix."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from apphelpers import wait_for
+from test_app_browser import LOAD_TIMEOUT_MS, Studio, screenshot_on_failure  # noqa: F401
+
+from studio.app.screenshots import CHROMIUM_ARGS
+from studio.design.design import builtin_design, load_design
+
+CHROMIUM = "/usr/bin/chromium"
+ROOT = Path(__file__).resolve().parents[1]
+THREE = builtin_design("method-three")
+PANEL = load_design(ROOT / "docs" / "designs" / "settings-panel.toml")
+
+
+@pytest.fixture(scope="module")
+def browser():
+    import playwright.sync_api as playwright_sync
+
+    with playwright_sync.sync_playwright() as p:
+        b = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+        yield b
+        b.close()
+
+
+@pytest.fixture(scope="module")
+def app(tmp_path_factory):
+    from studio.app.server import StudioApp
+    from apphelpers import free_port
+
+    a = StudioApp(port=free_port(), sessions_dir=str(tmp_path_factory.mktemp("words-sessions")))
+    assert a.scene_ready.wait(120) and not a.load_error, a.load_error
+    assert a.wait_idle(120)
+    yield a
+    a.stop()
+
+
+@pytest.fixture
+def studio(browser, app, request):
+    """A page on the module's studio, on the method's design at 8,9,10; no console errors."""
+    if app.state.design != THREE:
+        app.tabs.design.open_design(THREE, "method-three")
+    app.tabs.layout.load_layout((8, 9, 10), THREE)
+    assert app.wait_idle(120)
+    s = Studio(browser, app)
+    with screenshot_on_failure(s.page, request.node.name):
+        yield s
+        s.page.wait_for_timeout(300)
+        assert s.errors() == [], s.errors()
+    s.close()
+
+
+# -- item 1: every figure says what it is ---------------------------------------------------
+def test_the_layout_tab_says_what_f_is_and_the_glossary_explains_every_term(studio):
+    page, app = studio.page, studio.app
+    block = studio.effort_block()
+    assert "sum of C_eff, lower is better" in block
+    assert "comparable only with other layouts' F scored by the same simulated user (planner)" \
+        in block
+    header = page.locator("th", has_text="F_i").first.inner_text()
+    assert header == "F_i (lower is better)"
+    assert page.locator("th", has_text="time").first.inner_text() == "time (s, lower is better)"
+    # One person: nobody is "worst-off".
+    assert "worst-off" not in app.tabs.layout.people.gui_population.content
+    page.get_by_text("Population F =", exact=False).wait_for(timeout=30_000)
+    assert page.get_by_text("(worst-off)").count() == 0
+    # The glossary, under every tab: each term in a sentence, each muscle by plain name.
+    for tab in ("Replay", "Layout"):
+        studio.tab(tab)
+        page.get_by_text("Glossary", exact=True).click()
+        row = page.get_by_role("row", name=re.compile(r"DELT1\s+front of the shoulder "
+                                                      r"\(anterior deltoid\)"))
+        row.locator("visible=true").first.wait_for(timeout=30_000)
+        for term in ("3CC-r", "MVC", "C_eff", "objective", "endurance", "strength left"):
+            assert page.locator("li", has_text=f"{term}:").locator("visible=true").count() >= 1
+        page.get_by_text("Glossary", exact=True).click()        # closed again
+
+
+def test_the_replay_and_compare_say_units_and_directions(studio):
+    from studio.app.figures import heatmap_figure
+
+    app = studio.app
+    rp = app.state.replay
+    assert "sum of C_eff over the trial, lower is better" in app.tabs.replay.gui_summary.content
+    heat = heatmap_figure(rp, "activation", 0.0)
+    assert "DELT1: front of the shoulder (anterior deltoid)" in heat.data[0].y
+    assert list(heat.layout.yaxis.ticktext)[:2] == ["DELT1", "DELT2"]
+    assert "lower is better" in app.tabs.replay.gui_effort.figure.layout.title.text
+
+
+# -- item 3: the user's view ------------------------------------------------------------------
+def _front_hits(origin: np.ndarray, targets: np.ndarray, tris: np.ndarray) -> np.ndarray:
+    """For each ray origin -> target, whether a front-facing triangle (as the browser draws
+    it: back faces are culled) lies strictly between them (Moller-Trumbore)."""
+    v0, e1, e2 = tris[:, 0], tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0]
+    normal = np.cross(e1, e2)
+    out = []
+    for target in targets:
+        d = target - origin
+        facing = normal @ d < 0                     # the triangle's front faces the eye
+        p = np.cross(d, e2)
+        det = np.einsum("ij,ij->i", e1, p)
+        ok = facing & (np.abs(det) > 1e-12)
+        inv = np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)
+        s = origin - v0
+        u = np.einsum("ij,ij->i", s, p) * inv
+        q = np.cross(s, e1)
+        v = (q @ d) * inv
+        t = np.einsum("ij,ij->i", e2, q) * inv
+        hit = ok & (u >= 0) & (v >= 0) & (u + v <= 1) & (t > 1e-6) & (t < 1 - 1e-3)
+        out.append(bool(hit.any()))
+    return np.array(out)
+
+
+def _drawn_triangles(app) -> np.ndarray:
+    """Every bone and controller triangle as drawn now, in world metres (T, 3, 3)."""
+    from studio.app.arm import _quat_mat
+
+    view, drawing = app.view, app.drawing
+    out = []
+    for bm, frame in zip(drawing.bodies, view._frames):
+        R = _quat_mat(np.asarray(frame.wxyz))
+        w = np.asarray(bm.vertices, float) @ R.T + np.asarray(frame.position)
+        out.append(w[np.asarray(bm.faces)])
+    ctrl = view._frames[-1]
+    R = _quat_mat(np.asarray(ctrl.wxyz))
+    for _, v, f, _ in drawing.controller_parts:
+        w = np.asarray(v, float) @ R.T + np.asarray(ctrl.position)
+        out.append(w[np.asarray(f)])
+    return np.concatenate(out)
+
+
+def test_the_users_view_sits_at_the_eyes_and_hides_no_cell(studio):
+    from studio.app.view import EYES, eye_point, project
+
+    app, page = studio.app, studio.page
+    app.tabs.design.open_design(PANEL, "settings-panel.toml")
+    assert app.wait_idle(120)
+    page.get_by_role("button", name=EYES, exact=True).click()
+    eye, centre = eye_point(app.drawing.scene), np.asarray(app.scene.canvas_centre)
+    cam = studio.client.camera
+    wait_for(lambda: np.allclose(cam.position, eye, atol=1e-4)
+             and np.allclose(cam.look_at, centre, atol=1e-4), 30, "the camera at the eyes")
+    # The eye point is the scene's own: the canvas is placed from it.
+    assert np.allclose(centre - eye, [0.0, -PANEL.canvas.distance, PANEL.canvas.up], atol=1e-9)
+    c = app.scene.canvas
+    corners, points = [], []
+    for cell in range(c.n_cells):
+        u, v = c.cell_uv(cell)
+        for du, dv in ((-1, -1), (-1, 1), (1, -1), (1, 1)):
+            corners.append((u + du * c.cell_width * 0.45, v + dv * c.cell_height * 0.45))
+        points.append((u, v))
+    world = app.scene.uv_to_world(np.array(corners + points))
+    # Every cell is on screen...
+    for p in world:
+        x, y = project(cam, p)
+        assert 0.0 <= x <= 1.0 and 0.0 <= y <= 1.0, (p, x, y)
+    # ... and nothing drawn (skull, arm, controller) stands between the eyes and any of it.
+    hidden = _front_hits(eye, world, _drawn_triangles(app))
+    assert not hidden.any(), [i // 4 if i < 4 * c.n_cells else i - 4 * c.n_cells
+                              for i in np.flatnonzero(hidden)]
+    # The over-the-shoulder view is what hid columns 0-1 behind the skull.
+    page.get_by_role("button", name="Over the shoulder", exact=True).click()
+    wait_for(lambda: not np.allclose(cam.position, eye, atol=1e-3), 30, "the camera back")
+    behind = _front_hits(np.asarray(cam.position), world, _drawn_triangles(app))
+    assert behind.any()
