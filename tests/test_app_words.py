@@ -174,3 +174,108 @@ def test_the_users_view_sits_at_the_eyes_and_hides_no_cell(studio):
     wait_for(lambda: not np.allclose(cam.position, eye, atol=1e-3), 30, "the camera back")
     behind = _front_hits(np.asarray(cam.position), world, _drawn_triangles(app))
     assert behind.any()
+
+
+# -- item 5: the studio's defects ---------------------------------------------------------------
+def save_in_page(s: Studio, name: str, notes: str | None = None) -> None:
+    """Type a name (and notes) in the Sessions tab and press Save layout."""
+    from test_app_browser import type_into
+
+    app = s.app
+    s.tab("Sessions")
+    type_into(s, "Name", name, lambda: app.tabs.sessions.gui_name.value == name)
+    if notes is not None:
+        box = s.page.locator("xpath=//label[normalize-space(text())='Notes']"
+                             "/ancestor::div[contains(@class, 'mantine-Flex-root')][1]//textarea")
+        box.fill(notes)
+        box.press("Tab")
+        wait_for(lambda: app.tabs.sessions.gui_notes.value == notes, 10, "the notes")
+    s.page.get_by_role("button", name="Save layout").click()
+
+
+def test_compare_reads_a_replaced_layouts_new_cells(browser, studio):
+    app, page = studio.app, studio.page
+    save_in_page(studio, "baseline")
+    page.get_by_text("Saved layout 'baseline'", exact=False).wait_for(timeout=30_000)
+    studio.tab("Compare")
+    page.get_by_text("baseline (8,9,10)").wait_for(timeout=30_000)
+    # Save 2,9,10 over it: Replace.
+    studio.tab("Layout")
+    studio.select("Button 1 cell", "2")
+    page.get_by_text("layout 2,9,10 ·").wait_for(timeout=30_000)
+    save_in_page(studio, "baseline")
+    page.get_by_role("button", name="Replace").click()
+    page.get_by_text("Saved layout 'baseline' (layout 2,9,10", exact=False).wait_for(
+        timeout=30_000)
+    for s in (studio, Studio(browser, app)):          # this page and a new one
+        s.tab("Compare")
+        s.page.get_by_text("baseline (2,9,10)").wait_for(timeout=30_000)
+        assert s.page.get_by_text("baseline (8,9,10)").count() == 0
+        if s is not studio:
+            s.close()
+    app.store.delete_layout("baseline")
+    app.tabs.sessions.refresh_layouts()
+
+
+def test_notes_stay_with_the_layout_they_were_written_for(studio):
+    app, page = studio.app, studio.page
+    save_in_page(studio, "noted", notes="from job 1")
+    page.get_by_text("Saved layout 'noted'", exact=False).wait_for(timeout=30_000)
+    assert app.store.get_layout("noted").notes == "from job 1"
+    save_in_page(studio, "next one")
+    page.get_by_text("Saved layout 'next one'", exact=False).wait_for(timeout=30_000)
+    assert app.store.get_layout("next one").notes == ""
+    for name in ("noted", "next one"):
+        app.store.delete_layout(name)
+    app.tabs.sessions.refresh_layouts()
+
+
+def test_restart_rewinds_the_replay_and_stays_paused(studio):
+    app, page = studio.app, studio.page
+    studio.tab("Replay")
+    page.get_by_text(re.compile(r"planner user on layout 8,9,10")).wait_for(timeout=30_000)
+    slider = page.get_by_role("slider").first
+    page.get_by_role("button", name="Play", exact=True).click()
+    wait_for(lambda: float(slider.get_attribute("aria-valuenow")) > 0.2, 30, "the playhead")
+    page.get_by_role("button", name="Restart", exact=True).click()
+    wait_for(lambda: float(slider.get_attribute("aria-valuenow")) == 0.0, 30, "the rewind")
+    assert app.state.playing is False and app.state.play_t == 0.0
+    # Paused: ticks of the player leave it at the start (wait for several of them).
+    ticks = [0]
+    tick = app.tabs.replay.tick
+
+    def counting(dt):
+        ticks[0] += 1
+        tick(dt)
+
+    app.tabs.replay.tick = counting
+    try:
+        wait_for(lambda: ticks[0] >= 10, 30, "ten ticks of the player")
+    finally:
+        app.tabs.replay.tick = tick
+    assert app.state.play_t == 0.0 and float(slider.get_attribute("aria-valuenow")) == 0.0
+
+
+def test_a_refused_rl_replay_says_one_line_and_prints_no_traceback(browser, tmp_path):
+    from apphelpers import Served
+
+    served = Served(tmp_path / "sessions", args=("--design", str(ROOT / "docs" / "designs"
+                                                                 / "three-people.toml")))
+    page = browser.new_page()
+    try:
+        with screenshot_on_failure(page, "rl-refused"):
+            served.wait_serving()
+            page.goto(served.url)
+            page.locator("h3", has_text=re.compile(r"^F = \d")).wait_for(timeout=LOAD_TIMEOUT_MS)
+            page.get_by_role("tab", name="Replay").click()
+            page.get_by_label("Simulated user", exact=True).click()
+            page.get_by_role("option", name="rl", exact=True).click()
+            page.get_by_text("The rl user is not available", exact=False).wait_for(
+                timeout=120_000)
+            wait_for(lambda: "motion policy" in served.stderr, 30, "the line on stderr")
+            assert "Traceback" not in served.stderr, served.stderr
+            lines = [ln for ln in served.stderr.splitlines() if "motion policy" in ln]
+            assert len(lines) == 1 and lines[0].startswith("studio: "), lines
+    finally:
+        page.close()
+        served.close()

@@ -32,6 +32,7 @@ from studio.app.replay import Replay
 from studio.design.design import Design, Person
 from studio.design.geometry import Layout
 from studio.design.task import Task, get_task
+from studio.errors import StudioError
 from studio.evaluate.evaluation import Evaluation, get_user, summarize_trials
 from studio.evaluate.population import Population, body_of
 from studio.evaluate.trial import trial_of
@@ -192,6 +193,9 @@ class Worker:
             try:
                 try:
                     out = job()
+                except StudioError as exc:     # a refusal (one line): shown to the designer
+                    sys.stderr.write(f"studio: {exc}\n")
+                    out = exc
                 except Exception as exc:   # shown to the designer, never kills the worker
                     traceback.print_exc()
                     out = exc

@@ -223,9 +223,8 @@ class ReplayTab(Tab):
                 st.playing = True
             elif ev.target.value == "Pause":
                 st.playing = False
-            else:
-                st.frame, st.play_t, st.playing = 0, 0.0, True
-                self.draw_frame()
+            else:                      # Restart: back to the start, paused
+                self.seek(0.0)
 
     def _on_scrub(self, ev) -> None:
         if ev.client is None:

@@ -162,6 +162,7 @@ class SessionsTab(Tab):
             return False
         self.say(f"Saved layout '{d.name}' (layout {_layout_text(d.layout)} on design "
                  f"'{p.design.name}').")
+        self.gui_notes.value = ""          # the notes were this layout's, not the next one's
         self.refresh_layouts(select=d.name)
         return True
 
