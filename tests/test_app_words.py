@@ -279,3 +279,42 @@ def test_a_refused_rl_replay_says_one_line_and_prints_no_traceback(browser, tmp_
     finally:
         page.close()
         served.close()
+
+
+def test_dragging_a_pinned_button_says_where_it_is_pinned_and_moves_nothing(studio):
+    app, page = studio.app, studio.page
+    app.tabs.design.open_design(PANEL, "settings-panel.toml")
+    assert app.wait_idle(120)
+    page.get_by_text("layout 21,", exact=False).first.wait_for(timeout=30_000)
+    cells = app.state.layout.cells
+    assert cells[0] == 21
+    cam = studio.client.camera
+    before = np.asarray(cam.position).copy(), np.asarray(cam.wxyz).copy()
+    studio.drag(app.view.button_world(0), app.view.cell_world(20))
+    page.get_by_text("Refused: button 'ok' is pinned to cell 21 (constraints.pinned) and "
+                     "cannot be moved", exact=False).wait_for(timeout=30_000)
+    assert app.state.layout.cells == cells
+    # The drag was the button's: the camera did not orbit.
+    assert np.allclose(cam.position, before[0], atol=1e-6)
+    assert np.allclose(cam.wxyz, before[1], atol=1e-6)
+
+
+def test_cost_map_values_stand_clear_of_the_buttons_labels(studio):
+    app, page = studio.app, studio.page
+    app.tabs.design.open_design(PANEL, "settings-panel.toml")
+    assert app.wait_idle(120)
+    page.get_by_label("Cost map overlay").check()
+    view = app.view
+    wait_for(lambda: app.state.costmap is not None and all(
+        lab.visible and lab.text for lab in view._tile_labels), 300, "the cost map's values")
+
+    def screen(local):
+        return np.asarray(studio.screen(view.to_world(local)))
+
+    for k, cell in enumerate(app.state.layout.cells):
+        tile, value = view._tiles[cell], view._tile_labels[cell]
+        button, size, name = view._buttons[k], view._size_labels[k], view._labels[k]
+        at = screen(np.asarray(tile.position) + np.asarray(value.position))
+        for label in (size, name):
+            other = screen(np.asarray(button.position) + np.asarray(label.position))
+            assert np.linalg.norm(at - other) > 24, (k, cell, at, other)

@@ -17,7 +17,8 @@ Scene names are stable and hierarchical (all under ``/studio``):
                                            ``.../label`` (its name), ``.../size`` (its size,
                                            and "pinned" for a pinned button)
 - ``/studio/canvas/costmap/cell_<c>``     the cost-map overlay, one tile per cell (dark,
-                                           "out of reach": the person cannot press there)
+                                           "out of reach": the person cannot press there),
+                                           ``.../value`` in the cell's top-right corner
 - ``/studio/muscles``                     tendon paths coloured by the chosen quantity
 
 Every node under ``/studio/skeleton`` and ``/studio/controller`` is posed from the
@@ -25,7 +26,8 @@ simulation (body positions and orientations after ``mj_kinematics``). A new desi
 redraws ``/studio/canvas`` only (``set_design``); another person redraws the arm only
 (``set_body``: their side and size; the canvas is placed from the eyes, which no body
 moves). ``drawing.scene`` is the drawn person's scene, ``scene`` the design's canvas.
-A pinned button is drawn locked (its own colour) and cannot be dragged.
+A pinned button is drawn locked (its own colour): a drag on it leaves it (and the camera)
+where it is, and the drag callback is told (its uv is None).
 """
 
 from __future__ import annotations
@@ -338,10 +340,12 @@ class SceneView:
                 dimensions=(c.cell_width * 0.96, 0.002, c.cell_height * 0.96),
                 position=self._local(cell, 0.004), opacity=0.7, visible=False,
                 cast_shadow=False, receive_shadow=False))
+            # The value in the cell's top-right corner (its number is in the top-left): a
+            # button's name and size labels sit at its centre and below it.
             label = self._add(s.add_label(
                 f"{ROOT}/canvas/costmap/cell_{cell}/value", "",
-                position=(0.0, 0.004, -c.cell_height * 0.33), anchor="center-center",
-                visible=False, font_screen_scale=0.8))
+                position=(-(c.cell_width / 2 - 0.004), 0.004, c.cell_height / 2 - 0.004),
+                anchor="top-right", visible=False, font_screen_scale=0.8))
             self._tiles.append(tile)
             self._tile_labels.append(label)
         for k, button in enumerate(d.buttons):
@@ -362,8 +366,9 @@ class SceneView:
             self._buttons.append(b)
             self._labels.append(lab)
             self._size_labels.append(size)
-            if not pinned:                 # a pinned button is locked: it cannot be dragged
-                self._register_drag(k, b)
+            # A pinned button is locked: a drag on it does not move it (nor orbit the
+            # camera); the callback says where it is pinned.
+            self._register_drag(k, b, locked=pinned)
 
     def _local(self, cell: int, depth: float) -> tuple[float, float, float]:
         """A cell centre in the canvas frame, ``depth`` towards the user."""
@@ -398,9 +403,13 @@ class SceneView:
         """callback(button, phase, uv): phase start/update/end; uv on the canvas or None."""
         self._drag_cb = callback
 
-    def _register_drag(self, k: int, handle) -> None:
+    def _register_drag(self, k: int, handle, locked: bool = False) -> None:
         @handle.on_drag
         async def _(event) -> None:   # async: phases arrive in order
+            if locked:                # stays put; the callback says why
+                if self._drag_cb is not None:
+                    self._drag_cb(k, event.phase, None)
+                return
             sc = self.scene
             origin = np.asarray(event.client.camera.position, dtype=float)
             uv = ray_canvas_uv(origin, np.asarray(event.end_position, dtype=float),

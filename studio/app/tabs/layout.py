@@ -159,6 +159,15 @@ class LayoutTab(Tab):
     def on_drag(self, button: int, phase: str, uv) -> None:
         """A drag of button ``button`` in the 3D view (``SceneView.on_drag``)."""
         app = self.app
+        with app.lock:
+            pinned = dict(app.state.design.constraints.pinned)
+            if button in pinned:
+                if phase == "start":
+                    d = app.state.design
+                    self.say(f"Refused: button '{d.button_names[button]}' is pinned to cell "
+                             f"{pinned[button]} (constraints.pinned) and cannot be moved; "
+                             "unpin it in the Design tab's constraints to move it.", "error")
+                return
         if phase == "start":
             with app.lock:
                 app.state.playing = False
