@@ -318,3 +318,32 @@ def test_cost_map_values_stand_clear_of_the_buttons_labels(studio):
         for label in (size, name):
             other = screen(np.asarray(button.position) + np.asarray(label.position))
             assert np.linalg.norm(at - other) > 24, (k, cell, at, other)
+
+
+def test_a_bo_job_says_what_it_does_before_its_first_evaluation(studio):
+    app, page = studio.app, studio.page
+    studio.tab("Jobs")
+    studio.select("Method", "bo")
+    page.get_by_text("Bayesian optimization with Ax", exact=False).first.wait_for(
+        timeout=30_000)
+    page.get_by_text("the UI agent: a PPO policy learns", exact=False).first.wait_for(
+        timeout=30_000)
+    # Every line the page shows for a job at 0 %, from now on.
+    page.evaluate("""() => {
+        window.__zero = [];
+        const seen = () => document.body.innerText.split("\\n")
+            .filter((l) => l.includes("running · 0%"))
+            .forEach((l) => { if (!window.__zero.includes(l)) window.__zero.push(l); });
+        new MutationObserver(seen).observe(document.body, {subtree: true, childList: true,
+                                                           characterData: true});
+    }""")
+    job = app.tabs.jobs.start_job("bo", 16)
+    wait_for(lambda: app.store.get_job(job).status in ("done", "failed"), 600, "the BO job")
+    j = app.store.get_job(job)
+    assert j.status == "done", j.error
+    stages = [t for t, _ in j.result["stages"]]
+    assert any(t.startswith("starting Ax") for t in stages), stages
+    zero = page.evaluate("window.__zero")
+    assert zero, "the job was never shown at 0 %"
+    assert all("... · " in line for line in zero), zero     # each says what it does
+    assert any("starting Ax" in line for line in zero), zero

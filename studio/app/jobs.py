@@ -25,6 +25,7 @@ stops its jobs itself and marks them interrupted).
 
 from __future__ import annotations
 
+import importlib
 import multiprocessing as mp
 import os
 import threading
@@ -42,6 +43,22 @@ from studio.lifetime import starting_workers
 KINDS = ("optimize", "compare", "report")
 REPORTS = "reports"           # sessions/reports/: the reports' HTML files
 PROGRESS_EVERY_S = 0.2        # a job writes its progress at most this often
+# What a job says while it starts, before its first evaluation (the Jobs tab shows it).
+STAGE_START = "starting the job process"
+METHOD_STAGES = {
+    "bo": (("starting Ax: importing Ax, BoTorch and torch (several seconds)",
+            ("torch", "botorch", "ax.api.client")),),
+    "rl": (("starting the UI agent: importing torch and Stable-Baselines3 (several seconds)",
+            ("torch", "stable_baselines3")),),
+}
+FIRST_EVALUATIONS = {
+    "bo": "asking Ax for its first 15 Sobol layouts and simulating them",
+    "rl": "building the UI agent's environment and PPO policy, then simulating its first "
+          "layouts",
+    "exhaustive": "listing the feasible layouts and simulating the first ones",
+    "heuristic": "computing the cost map (one press per cell), then simulating layouts",
+    None: "simulating the first layouts (one planner trial each)",
+}
 CANCEL_GRACE_S = 15.0         # after this, a cancelled job's process is terminated
 FINAL = ("done", "cancelled", "failed", "interrupted")
 
@@ -155,7 +172,19 @@ def _job_main(store_path: str, job_id: int, kind: str, config: dict, event,
     worker_init(parent_pid)            # dies with the server; one torch thread
     cancel = _Stop(event, parent_pid)
     store = Store(store_path)
-    store.update_job(job_id, status="running", progress=0.0)
+    stages: list[list] = []            # [what, seconds] of each start-up stage, in order
+
+    def stage(text: str, **fields) -> None:
+        """Say what the job is doing before its first evaluation (``result['stage']``; the
+        stages and their seconds stay in ``result['stages']``)."""
+        now = time.monotonic()
+        if stages:
+            stages[-1][1] = round(now - stages[-1][1], 2)
+        stages.append([text, now])
+        store.update_job(job_id, result={"stage": text, "stages": [
+            [t, sec] for t, sec in stages[:-1]]}, **fields)
+
+    stage(STAGE_START, status="running", progress=0.0)
     last = [0.0]
 
     def write(progress: float, best_effort=None, best_layout=None, force=False) -> None:
@@ -171,9 +200,15 @@ def _job_main(store_path: str, job_id: int, kind: str, config: dict, event,
         from studio.evaluate.executors import job_executor
         executor = job_executor(config)      # this process joins a cluster, never the server
         if kind == "optimize":
+            method = config.get("method")
+            for text, modules in METHOD_STAGES.get(method, ()):
+                stage(text)
+                for module in modules:     # the import is what takes the time
+                    importlib.import_module(module)
             from studio.optimize import run_optimization
 
             cfg = optimize_config(config)
+            stage(FIRST_EVALUATIONS.get(method, FIRST_EVALUATIONS[None]))
 
             def progress(done, total, best_effort, best_layout):
                 write(done / total if total else 0.0, best_effort, best_layout)
@@ -181,6 +216,8 @@ def _job_main(store_path: str, job_id: int, kind: str, config: dict, event,
             res = run_optimization(cfg, progress=progress, cancel=cancel, store=store,
                                    executor=executor)
             out = res.to_json()
+            stage("done")
+            out["stages"] = [[t, sec] for t, sec in stages[:-1]]
             status = "done"
             if res.cancelled:
                 status = "interrupted" if cancel.orphaned() else "cancelled"

@@ -34,6 +34,19 @@ POLL_S = 0.5                  # job table refresh
 DEFAULT_METHOD = "random"
 NO_METHODS = "(none runs here)"
 BAR_COLORS = {"done": "green", "failed": "red", "cancelled": "gray", "interrupted": "orange"}
+#: Each method in a sentence (docs/optimization.md has the details and default budgets).
+METHOD_HELP = {
+    "random": "tries feasible layouts drawn at random, each once (default 265); a baseline "
+              "to beat.",
+    "exhaustive": "simulates every feasible layout, so its best is the true optimum; offered "
+                  "only where the layouts are few enough.",
+    "bo": "Bayesian optimization with Ax: 15 random (Sobol) layouts, then a model of F picks "
+          "each next layout where it expects the most improvement (default 265).",
+    "rl": "the UI agent: a PPO policy learns where to put each button from the F of the "
+          "layouts it tries (default 2,500, or 800 on longer tasks).",
+    "heuristic": "a cost map of one press per cell, then the most used button to the "
+                 "cheapest cell, then local search among the allowed cells (default 265).",
+}
 
 
 class JobsTab(Tab):
@@ -49,9 +62,11 @@ class JobsTab(Tab):
     def build(self, gui) -> None:
         with gui.add_folder("New job"):
             self.gui_design = gui.add_markdown("")
-            self.gui_method = gui.add_dropdown("Method", (DEFAULT_METHOD,),
-                                               initial_value=DEFAULT_METHOD,
-                                               hint="the search methods that run on this design")
+            self.gui_method = gui.add_dropdown(
+                "Method", (DEFAULT_METHOD,), initial_value=DEFAULT_METHOD,
+                hint="the search methods that run on this design; each is explained below")
+            self.gui_method.on_update(lambda ev: self.redraw_method_help())
+            self.gui_method_help = gui.add_markdown("")
             self.gui_budget = gui.add_number("Budget (0 = default)", 0, min=0, step=1,
                                              hint="number of layout evaluations")
             self.gui_start = gui.add_button("Start job", icon=viser.Icon.PLAYER_PLAY)
@@ -71,6 +86,16 @@ class JobsTab(Tab):
         self.gui_design.content = (f"Optimizes design **{design.name}** ({design.n_buttons} "
                                    "buttons) with the planner user, seed 0"
                                    + population_line(design, self.app.state.objective) + ".")
+        self.redraw_method_help()
+
+    def redraw_method_help(self) -> None:
+        """What the chosen method does, and the others in a line each."""
+        chosen = self.gui_method.value
+        others = [m for m in self.gui_method.options if m in METHOD_HELP and m != chosen]
+        self.gui_method_help.content = (
+            (f"**{chosen}**: {METHOD_HELP[chosen]}" if chosen in METHOD_HELP else "")
+            + ("\n\n<small>" + " · ".join(f"**{m}**: {METHOD_HELP[m]}" for m in others)
+               + "</small>" if others else ""))
 
     def ready(self) -> None:
         self.refresh()
@@ -235,6 +260,9 @@ def job_title(job: Job) -> str:
 
 def job_markdown(job: Job) -> str:
     parts = [f"**{job.status}** · {100 * job.progress:.0f}% · {elapsed_s(job):.1f} s"]
+    stage = (job.result or {}).get("stage")
+    if job.status == "running" and job.progress == 0 and stage:
+        parts.append(f"{stage}...")         # what it does before its first evaluation
     cfg = job.config
     if job.kind == "optimize":
         parts.append(f"design {config_design_name(cfg)}, budget {cfg.get('budget') or 'default'}"
