@@ -347,3 +347,32 @@ def test_a_bo_job_says_what_it_does_before_its_first_evaluation(studio):
     assert zero, "the job was never shown at 0 %"
     assert all("... · " in line for line in zero), zero     # each says what it does
     assert any("starting Ax" in line for line in zero), zero
+
+
+def test_an_empty_file_is_refused_without_the_uploaded_toast(studio, tmp_path):
+    app, page = studio.app, studio.page
+    empty = tmp_path / "empty.json"
+    empty.write_bytes(b"")
+    studio.tab("Sessions")
+    studio.watch_toasts()
+    with page.expect_file_chooser() as chooser:
+        page.get_by_role("button", name="Import layout JSON").click()
+    chooser.value.set_files(str(empty))
+    page.get_by_text("Import refused: the file is empty", exact=False).wait_for(timeout=30_000)
+    assert app.state.layout.cells == (8, 9, 10)
+    # The refusal came through the ordinary upload, whose toast it removes: a later,
+    # accepted file's toast shows that the page would have shown one.
+    from studio.app.sessions import export_text
+    from studio.design.geometry import Layout
+
+    good = tmp_path / "good.json"
+    good.write_text(export_text(Layout((5, 11, 17)), THREE, "right column"))
+    with page.expect_file_chooser() as chooser:
+        page.get_by_role("button", name="Import layout JSON").click()
+    chooser.value.set_files(str(good))
+    wait_for(lambda: any("good.json" in t and "File uploaded successfully" in t
+                         for t in studio.toasts()), 30, "the accepted file's toast")
+    assert not any("empty.json" in t and "File uploaded successfully" in t
+                   for t in studio.toasts()), studio.toasts()
+    assert not any("undefined" in t for t in studio.toasts()), studio.toasts()
+    wait_for(lambda: app.state.layout.cells == (5, 11, 17), 30, "the good file's layout")

@@ -8,6 +8,14 @@ as a console error on every drag. The fix skips exactly that call: a pointerdown
 current target is react-three-fiber's event element (the element two levels above the
 canvas). Every other preventDefault, including React's own non-passive listeners on
 the page root, is untouched.
+
+``EMPTY_UPLOAD``: for a zero-byte file viser's client shows "File uploaded successfully."
+by itself, before the server has seen the file (its upload state starts at 0 of 0 bytes,
+which it counts as done), so ``upload.CheckedUpload`` cannot withhold the toast of a
+refused empty file. The fix hands the client a one-space file of the same name instead
+(in the capture phase of the file input's change, before React's handler reads it): the
+upload then takes the ordinary path, whose toast a refusal removes, and the studio refuses
+it as empty (whitespace is no JSON).
 """
 
 from __future__ import annotations
@@ -28,7 +36,23 @@ PASSIVE_POINTERDOWN = """
 })();
 """
 
-SCRIPTS = (PASSIVE_POINTERDOWN,)
+EMPTY_UPLOAD = """
+(() => {
+  if (window.__studioEmptyUpload) return;
+  window.__studioEmptyUpload = true;
+  document.addEventListener("change", (ev) => {
+    const input = ev.target;
+    if (!(input instanceof HTMLInputElement) || input.type !== "file" || !input.files ||
+        input.files.length !== 1 || input.files[0].size !== 0) return;
+    const empty = input.files[0];
+    const stand_in = new DataTransfer();
+    stand_in.items.add(new File([" "], empty.name, {type: empty.type}));
+    input.files = stand_in.files;   // React's onChange, later in this event, reads this one
+  }, true);
+})();
+"""
+
+SCRIPTS = (PASSIVE_POINTERDOWN, EMPTY_UPLOAD)
 
 
 def install(server) -> None:

@@ -128,6 +128,9 @@ def parse_layout(content: bytes | str) -> Imported:
             content = content.decode("utf-8")
         except UnicodeDecodeError:
             raise ImportRefused("the file is not UTF-8 text; expected a layout JSON file") from None
+    if not content.strip():
+        raise ImportRefused("the file is empty; expected a layout JSON file (Export layout "
+                            "JSON writes one)")
     try:
         doc = json.loads(content)
     except json.JSONDecodeError as exc:
