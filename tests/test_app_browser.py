@@ -594,7 +594,7 @@ def test_a_malformed_edit_shows_its_one_line_inline_and_keeps_the_design(studio)
         wait_for(lambda: words in app.state.design_error, 30,
                  f"the inline message ({app.state.design_error!r}, {app.state.draft.data()})")
         line = app.state.design_error
-        assert line.startswith("design 'method-three': ") and len(line.splitlines()) == 1
+        assert line.startswith("design 'method-three'") and len(line.splitlines()) == 1
         page.get_by_text(line).wait_for(timeout=30_000)
         assert app.state.design == before and app.state.evaluation.design == before.ident()
         app.tabs.design.open_design(THREE, "method-three")          # put the form back

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from studio.app.designfile import file_name, read_design, to_toml
-from studio.app.designform import Draft, cells_text, parse_cells
+from studio.app.designform import Draft, cells_text, form_words, parse_cells
 from studio.design.design import (
     Design,
     DesignError,
@@ -159,8 +159,13 @@ def test_every_malformed_edit_shows_the_files_one_line_inline_and_changes_nothin
         Path("panel.json").write_text(json.dumps(app.state.draft.data()))
         with pytest.raises(DesignError) as file_error:
             load_design("panel.json")
-        assert message == str(file_error.value) and words in message, (message, words)
-        assert len(message.splitlines()) == 1 and message.startswith("design 'panel.json': ")
+        # The studio says the file's line as the form shows it: the design by its current
+        # name, its buttons and sequences numbered from 1 (issue 21), then the file's key.
+        d = app.state.draft
+        assert message == form_words(str(file_error.value), d.name, [b.name for b in d.buttons],
+                                     [p.get("name", "") for p in d.people])
+        assert words in message, (message, words)
+        assert len(message.splitlines()) == 1 and message.startswith(f"design '{d.name}'")
         assert message in tab.gui_error.content
         assert (app.state.design, app.state.layout, app.state.version, app.scene,
                 app.store.list_designs(), app.state.evaluation) == before
@@ -180,7 +185,11 @@ def test_the_command_line_prints_the_same_line(app, tmp_path):
                        cwd=tmp_path, capture_output=True, text=True, timeout=120,
                        env={**os.environ, "PYTHONPATH": str(ROOT)})
     assert r.returncode == 2
-    assert r.stderr.strip().splitlines() == [f"studio design: error: {app.state.design_error}"]
+    line, = r.stderr.strip().splitlines()
+    assert line.startswith("studio design: error: design 'panel.json': ")
+    # The same message; the studio names the design and the button as its form does.
+    assert line.split("': ", 1)[1] == app.state.design_error.split(": ", 1)[1]
+    assert app.state.design_error.startswith("design 'settings panel', button 3 'menu': ")
 
 
 def test_a_malformed_file_opened_shows_its_line_and_keeps_the_design(app, tmp_path):

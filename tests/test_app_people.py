@@ -132,7 +132,8 @@ def test_a_bad_person_is_refused_with_one_line_and_changes_nothing(people):
         assert folder.add(new) is False, words
         line = st.people_message
         assert words in line and len(line.splitlines()) == 1, (line, words)
-        assert line.startswith("Not added: design 'three-people.toml': ")
+        # The design by its name, the person as the People list numbers them (1-based).
+        assert line.startswith(f"Not added: design '{THREE_PEOPLE.name}', person 4")
         assert line in folder.gui_message.content
         assert (st.design, st.layout, st.version, st.person, st.draft, st.evaluation,
                 app.drawing, len(st.history)) == before

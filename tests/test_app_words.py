@@ -376,3 +376,45 @@ def test_an_empty_file_is_refused_without_the_uploaded_toast(studio, tmp_path):
                    for t in studio.toasts()), studio.toasts()
     assert not any("undefined" in t for t in studio.toasts()), studio.toasts()
     wait_for(lambda: app.state.layout.cells == (5, 11, 17), 30, "the good file's layout")
+
+
+def test_a_design_error_shows_under_its_field_names_the_design_and_stops_the_check(studio):
+    from test_app_browser import type_into
+
+    app, page, st = studio.app, studio.page, studio.app.state
+    app.tabs.design.open_design(PANEL, "docs/designs/settings-panel.toml")
+    assert app.wait_idle(120)
+    studio.tab("Design")
+    page.get_by_text("is valid", exact=False).first.wait_for(timeout=60_000)
+    type_into(studio, "Design name", "kiosk", lambda: st.design.name == "kiosk")
+    studio.select("Sequence", "Sequence 2")
+    wait_for(lambda: app.tabs.design.sequence == 1, 10, "the second sequence")
+    box = studio.field("Presses")
+    box.fill("menu, menu, cancel")
+    box.press("Tab")
+    wait_for(lambda: st.design_error, 30, "the error")
+    line = st.design_error
+    # The design by its current name; the sequence and press as the form numbers them.
+    assert line.startswith("design 'kiosk', Sequence 2, press 2: "), line
+    assert "settings-panel.toml" not in line
+    # Under the field being edited, in red...
+    err = page.get_by_text(line).locator("visible=true")
+    wait_for(lambda: err.count() >= 2, 30, "the line at the top and under the field")
+    field = box.bounding_box()
+    below = [b for b in (e.bounding_box() for e in err.all())
+             if b and 0 <= b["y"] - (field["y"] + field["height"]) < 60]
+    assert below, (field, [e.bounding_box() for e in err.all()])
+    color = page.evaluate("(el) => getComputedStyle(el).color",
+                          err.last.element_handle())
+    assert color == "rgb(192, 57, 43)", color
+    # ... and the Check folder says it is not valid (no "valid" while it is not).
+    summary = app.tabs.design.gui_summary.content
+    assert "is valid" not in summary and "Not valid" in summary
+    page.get_by_text("Not valid:", exact=False).first.wait_for(timeout=30_000)
+    assert page.get_by_text("is valid", exact=False).count() == 0
+    # Fixed: the line goes from under the field, and the check comes back.
+    box.fill("menu, back, cancel")
+    box.press("Tab")
+    wait_for(lambda: not st.design_error, 30, "the fix")
+    page.get_by_text("is valid", exact=False).first.wait_for(timeout=60_000)
+    assert page.get_by_text(line).count() == 0

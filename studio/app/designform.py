@@ -204,3 +204,32 @@ class Draft:
 
     def remove_sequence(self, index: int) -> None:
         self.sequences.pop(index)
+
+
+_DESIGN_PREFIX = re.compile(r"^design '((?:[^'\\]|\\.)*)': ")
+_BUTTON = re.compile(r"\bbuttons\[(\d+)\]")
+_SEQUENCE = re.compile(r"\btask\.sequences\[(\d+)\](?:\.presses\[(\d+)\])?")
+_PERSON = re.compile(r"\bpeople\[(\d+)\]")
+
+
+def form_words(message: str, name: str, buttons=(), people=()) -> str:
+    """A design's one-line error as the form shows it: the design named ``name`` (its
+    current name, not the file or name it started from) and its buttons, sequences and
+    people 1-based, as the form lists them, before the design file's own key:
+    "design 'kiosk', button 4 'menu': buttons[3].size = 0.2 is not allowed; ...".
+    ``buttons`` and ``people``: their names, in order (where known)."""
+    rest = _DESIGN_PREFIX.sub("", message, count=1)
+    where = []
+    for m in _BUTTON.finditer(rest):
+        i = int(m.group(1))
+        named = f" {str(buttons[i])!r}" if i < len(buttons) and str(buttons[i]).strip() else ""
+        where.append(f"button {i + 1}{named}")
+    for m in _SEQUENCE.finditer(rest):
+        where.append(f"Sequence {int(m.group(1)) + 1}"
+                     + (f", press {int(m.group(2)) + 1}" if m.group(2) is not None else ""))
+    for m in _PERSON.finditer(rest):
+        i = int(m.group(1))
+        named = f" {str(people[i])!r}" if i < len(people) and str(people[i]).strip() else ""
+        where.append(f"person {i + 1}{named}")
+    head = ", ".join([f"design {name!r}", *dict.fromkeys(where)])
+    return f"{head}: {rest}"

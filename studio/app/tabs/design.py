@@ -23,7 +23,7 @@ from typing import Callable
 import viser
 
 from studio.app.designfile import design_text, file_name, read_design
-from studio.app.designform import CANVAS_KEYS, Draft
+from studio.app.designform import CANVAS_KEYS, Draft, form_words
 from studio.app.tabs.base import Tab
 from studio.app.tabs.layout import error_markdown
 from studio.app.upload import CheckedUpload
@@ -71,6 +71,8 @@ class DesignTab(Tab):
         self.button = 0              # the button the Buttons folder shows
         self.sequence = 0            # the sequence the Task folder shows
         self.designs: dict[str, object] = {}   # label in the Designs list -> hash or built-in name
+        self.gui_field_errors: dict[str, object] = {}   # field -> the error line under it
+        self.error_field: str | None = None    # the field whose edit made the form's error
 
     # -- GUI -------------------------------------------------------------------------------
     def build(self, gui) -> None:
@@ -94,34 +96,41 @@ class DesignTab(Tab):
         with gui.add_folder("Canvas"):
             self.gui_name = gui.add_text("Design name", "")
             self.gui_name.on_update(self._on(lambda v: self.set_name(v)))
+            self._slot(gui, "name")
             self.gui_canvas = {}
             for key in CANVAS_KEYS:
                 label, step, hint = CANVAS_FIELDS[key]
                 h = gui.add_number(label, 0 if step == 1 else 0.0, step=step, hint=hint)
                 h.on_update(self._on(lambda v, key=key: self.set_canvas(key, v)))
                 self.gui_canvas[key] = h
+                self._slot(gui, key)
         with gui.add_folder("Buttons"):
             self.gui_button = gui.add_dropdown("Button", (button_option(0, ""),),
                                                hint="the button edited below (layout order)")
             self.gui_button.on_update(self._on(lambda v: self.select_button(_index(v, ":"))))
             self.gui_button_name = gui.add_text("Button name", "")
             self.gui_button_name.on_update(self._on(lambda v: self.rename_button(self.button, v)))
+            self._slot(gui, "button name")
             self.gui_button_size = gui.add_number("Size (m)", 0.0, step=0.001,
                                                   hint="side of the square button, metres; "
                                                        "it must fit inside its cell")
             self.gui_button_size.on_update(self._on(lambda v: self.resize_button(self.button, v)))
+            self._slot(gui, "size")
             self.gui_pinned = gui.add_text("Pinned cell", "",
                                            hint="the only cell this button may use; blank: "
                                                 "not pinned (constraints.pinned)")
             self.gui_pinned.on_update(self._on(lambda v: self.pin_button(self.button, v)))
+            self._slot(gui, "pinned")
             self.gui_allowed = gui.add_text("Allowed cells", "",
                                             hint="e.g. 0-7, 12; blank: every cell that is not "
                                                  "forbidden (constraints.allowed)")
             self.gui_allowed.on_update(self._on(lambda v: self.allow_cells(self.button, v)))
+            self._slot(gui, "allowed")
             self.gui_button_actions = gui.add_button_group("Buttons", BUTTON_ACTIONS)
             self.gui_button_actions.on_click(
                 lambda ev: self.add_button() if ev.target.value == BUTTON_ACTIONS[0]
                 else self.remove_button(self.button))
+            self._slot(gui, "buttons")
         with gui.add_folder("Task"):
             self.gui_sequence = gui.add_dropdown("Sequence", (sequence_option(0),))
             self.gui_sequence.on_update(self._on(lambda v: self.select_sequence(_index(v, " ", -1))))
@@ -129,25 +138,34 @@ class DesignTab(Tab):
                                             hint="button names in the order pressed, separated "
                                                  "by commas")
             self.gui_presses.on_update(self._on(lambda v: self.set_presses(self.sequence, v)))
+            self._slot(gui, "presses")
             self.gui_count = gui.add_number("Count", 1, step=1, hint="times per trial")
             self.gui_count.on_update(self._on(lambda v: self.set_count(self.sequence, v)))
+            self._slot(gui, "count")
             self.gui_sequence_actions = gui.add_button_group("Sequences", SEQUENCE_ACTIONS)
             self.gui_sequence_actions.on_click(
                 lambda ev: self.add_sequence() if ev.target.value == SEQUENCE_ACTIONS[0]
                 else self.remove_sequence(self.sequence))
+            self._slot(gui, "sequences")
             self.gui_rest = gui.add_number("Rest between sequences (s)", 0.0, step=0.1,
                                            hint="seconds the arm rests, lowered, between two "
                                                 "sequences")
             self.gui_rest.on_update(self._on(lambda v: self.set_rest(v)))
+            self._slot(gui, "rest")
         with gui.add_folder("Constraints"):
             self.gui_forbidden = gui.add_text("Forbidden cells", "",
                                               hint="cells no button may use, e.g. 0, 7, 24-26")
             self.gui_forbidden.on_update(self._on(lambda v: self.forbid(v)))
+            self._slot(gui, "forbidden")
             gui.add_markdown("<small>A button's pinned and allowed cells: Buttons, above.</small>")
         with gui.add_folder("Check"):
             self.gui_summary = gui.add_markdown("")
         self.redraw_form()
         self.redraw_summary()
+
+    def _slot(self, gui, field: str) -> None:
+        """An empty line under a field: its error goes there, in red, while it has one."""
+        self.gui_field_errors[field] = gui.add_markdown("")
 
     def ready(self) -> None:
         self.refresh_designs()
@@ -202,8 +220,17 @@ class DesignTab(Tab):
         self.gui_count.value = s.count if isinstance(s.count, (int, float)) else 1
 
     def _show_error(self) -> None:
-        err = self.app.state.design_error
+        """The form's error at the top, under the field whose edit made it, and in the
+        Check folder (which then checks nothing: the design in use is the last valid one)."""
+        st = self.app.state
+        err = st.design_error
         self.gui_error.content = error_markdown(err) if err else ""
+        for field, slot in self.gui_field_errors.items():
+            slot.content = error_markdown(err) if err and field == self.error_field else ""
+        if err:
+            self.gui_summary.content = (
+                error_markdown(f"Not valid: {err}") + f"\n\nThe studio still uses the last "
+                f"valid design, '{st.design.name}'; fix the field to check the form again.")
 
     def redraw_summary(self) -> None:
         """The header of the session's design (under the lock); its check (``design
@@ -217,7 +244,10 @@ class DesignTab(Tab):
             self.gui_summary.content = "Checking the design (counting its feasible layouts)..."
 
     def show_check(self, text: str) -> None:
-        """``design check``'s text for the session's design (under the lock)."""
+        """``design check``'s text for the session's design (under the lock); while the
+        form has an error, the error stays instead (the check is of the last valid design)."""
+        if self.app.state.design_error:
+            return
         self.gui_summary.content = "\n".join(f"- {line}" for line in text.splitlines())
 
     def refresh_designs(self, select: str | None = None) -> None:
@@ -244,32 +274,42 @@ class DesignTab(Tab):
         return None
 
     # -- the designer's edits --------------------------------------------------------------
-    def edit(self, change: Callable[[Draft], object]) -> bool:
+    def edit(self, change: Callable[[Draft], object], field: str | None = None) -> bool:
         """Change the draft and validate it: True (and the session follows) when it is a
-        design, else False with the DesignError line shown inline."""
+        design, else False with the DesignError line shown inline, under ``field`` (the
+        field edited) as well as at the top."""
         with self.app.lock:
             change(self.app.state.draft)
-            return self._apply()
+            return self._apply(field)
 
-    def _apply(self) -> bool:
+    def _apply(self, field: str | None = None) -> bool:
         st = self.app.state
         try:
             design = st.draft.check(st.design_source)
         except DesignError as exc:
-            st.design_error = str(exc)
+            d = st.draft
+            name = str(d.name).strip() or st.design.name
+            st.design_error = form_words(str(exc), name, [b.name for b in d.buttons],
+                                         [p.get("name", "") for p in d.people])
+            self.error_field = field
             self._show_error()
             return False
+        had_error = bool(st.design_error)
         st.design_error = ""
+        self.error_field = None
         self._show_error()
+        if had_error and design == st.design:     # back to the design in use: check it again
+            self.redraw_summary()
+            self.app.check_design()
         if design != st.design:
             self.app.tabs.layout.set_design(design, from_form=True)
         return True
 
     def set_name(self, name) -> bool:
-        return self.edit(lambda d: setattr(d, "name", name))
+        return self.edit(lambda d: setattr(d, "name", name), "name")
 
     def set_canvas(self, key: str, value) -> bool:
-        return self.edit(lambda d: d.canvas.__setitem__(key, value))
+        return self.edit(lambda d: d.canvas.__setitem__(key, value), key)
 
     def select_button(self, k: int) -> None:
         with self.app.lock:
@@ -280,7 +320,7 @@ class DesignTab(Tab):
     def rename_button(self, k: int, name) -> bool:
         def change(d: Draft) -> None:
             d.rename_button(k, name)
-        ok = self.edit(change)
+        ok = self.edit(change, "button name")
         with self.app.lock:
             self._redraw_button_list()
             self._redraw_sequence()
@@ -293,13 +333,13 @@ class DesignTab(Tab):
             self.gui_button.value = button_option(self.button, d.buttons[self.button].name)
 
     def resize_button(self, k: int, size) -> bool:
-        return self.edit(lambda d: setattr(d.buttons[k], "size", size))
+        return self.edit(lambda d: setattr(d.buttons[k], "size", size), "size")
 
     def pin_button(self, k: int, cell_text: str) -> bool:
-        return self.edit(lambda d: setattr(d.buttons[k], "pinned", cell_text))
+        return self.edit(lambda d: setattr(d.buttons[k], "pinned", cell_text), "pinned")
 
     def allow_cells(self, k: int, cells_text: str) -> bool:
-        return self.edit(lambda d: setattr(d.buttons[k], "allowed", cells_text))
+        return self.edit(lambda d: setattr(d.buttons[k], "allowed", cells_text), "allowed")
 
     def add_button(self) -> bool:
         with self.app.lock:
@@ -307,7 +347,7 @@ class DesignTab(Tab):
                 self.gui_file_message.content = error_markdown(
                     f"A design has at most {MAX_BUTTONS} buttons.")
                 return False
-            ok = self.edit(lambda d: setattr(self, "button", d.add_button()))
+            ok = self.edit(lambda d: setattr(self, "button", d.add_button()), "buttons")
             self._redraw_button()
             return ok
 
@@ -315,7 +355,7 @@ class DesignTab(Tab):
         with self.app.lock:
             if not 0 <= k < len(self.app.state.draft.buttons):
                 return False
-            ok = self.edit(lambda d: d.remove_button(k))
+            ok = self.edit(lambda d: d.remove_button(k), "buttons")
             self.button = max(0, min(self.button, len(self.app.state.draft.buttons) - 1))
             self._redraw_button()
             self._redraw_sequence()
@@ -328,14 +368,14 @@ class DesignTab(Tab):
                 self._redraw_sequence()
 
     def set_presses(self, j: int, text: str) -> bool:
-        return self.edit(lambda d: setattr(d.sequences[j], "presses", text))
+        return self.edit(lambda d: setattr(d.sequences[j], "presses", text), "presses")
 
     def set_count(self, j: int, count) -> bool:
-        return self.edit(lambda d: setattr(d.sequences[j], "count", count))
+        return self.edit(lambda d: setattr(d.sequences[j], "count", count), "count")
 
     def add_sequence(self) -> bool:
         with self.app.lock:
-            ok = self.edit(lambda d: setattr(self, "sequence", d.add_sequence()))
+            ok = self.edit(lambda d: setattr(self, "sequence", d.add_sequence()), "sequences")
             self._redraw_sequence()
             return ok
 
@@ -343,16 +383,16 @@ class DesignTab(Tab):
         with self.app.lock:
             if not 0 <= j < len(self.app.state.draft.sequences):
                 return False
-            ok = self.edit(lambda d: d.remove_sequence(j))
+            ok = self.edit(lambda d: d.remove_sequence(j), "sequences")
             self.sequence = max(0, min(self.sequence, len(self.app.state.draft.sequences) - 1))
             self._redraw_sequence()
             return ok
 
     def set_rest(self, rest_s) -> bool:
-        return self.edit(lambda d: setattr(d, "rest_s", rest_s))
+        return self.edit(lambda d: setattr(d, "rest_s", rest_s), "rest")
 
     def forbid(self, cells_text: str) -> bool:
-        return self.edit(lambda d: setattr(d, "forbidden", cells_text))
+        return self.edit(lambda d: setattr(d, "forbidden", cells_text), "forbidden")
 
     # -- open ------------------------------------------------------------------------------
     def open_design(self, design: Design, source: str, message: str = "") -> None:

@@ -25,6 +25,7 @@ from studio.app.people import (
     population_markdown,
     remove_person,
 )
+from studio.app.designform import form_words
 from studio.design.design import DesignError
 from studio.evaluate.population import OBJECTIVES
 from studio.evaluate.population import body_of as same_body
@@ -144,8 +145,10 @@ class PeopleFolder:
             st = self.app.state
             try:
                 design = add_person(st.design, new, st.design_source)
-            except DesignError as exc:
-                self.say(f"Not added: {exc}", "error")
+            except DesignError as exc:        # named as the People list shows them
+                names = [p.name for p in st.design.people] + [str(new.name).strip()]
+                self.say(f"Not added: {form_words(str(exc), st.design.name, people=names)}",
+                         "error")
                 return False
             self.tab.set_design(design)
             self.select(len(design.people) - 1)
@@ -158,7 +161,9 @@ class PeopleFolder:
             try:
                 design = remove_person(st.design, index, st.design_source)
             except DesignError as exc:
-                self.say(f"Not removed: {exc}", "error")
+                names = [p.name for p in st.design.people]
+                self.say(f"Not removed: {form_words(str(exc), st.design.name, people=names)}",
+                         "error")
                 return False
             gone = st.design.people[index].name
             self.tab.set_design(design)
