@@ -418,3 +418,26 @@ def test_a_design_error_shows_under_its_field_names_the_design_and_stops_the_che
     wait_for(lambda: not st.design_error, 30, "the fix")
     page.get_by_text("is valid", exact=False).first.wait_for(timeout=60_000)
     assert page.get_by_text(line).count() == 0
+
+
+def test_an_upload_in_one_tab_shows_no_toast_in_another(browser, studio, tmp_path):
+    from studio.app.sessions import export_text
+    from studio.design.geometry import Layout
+
+    app = studio.app
+    other = Studio(browser, app)
+    try:
+        for s in (studio, other):
+            s.tab("Sessions")
+            s.watch_toasts()
+        good = tmp_path / "good.json"
+        good.write_text(export_text(Layout((5, 11, 17)), THREE, "right column"))
+        with studio.page.expect_file_chooser() as chooser:
+            studio.page.get_by_role("button", name="Import layout JSON").click()
+        chooser.value.set_files(str(good))
+        wait_for(lambda: any("good.json" in t and "File uploaded successfully" in t
+                             for t in studio.toasts()), 30, "the uploading tab's toast")
+        other.page.get_by_text("Imported 'right column'", exact=False).wait_for(timeout=30_000)
+        assert not any("Uploading" in t for t in other.toasts()), other.toasts()
+    finally:
+        other.close()
