@@ -595,10 +595,11 @@ def test_a_malformed_edit_shows_its_one_line_inline_and_keeps_the_design(studio)
                  f"the inline message ({app.state.design_error!r}, {app.state.draft.data()})")
         line = app.state.design_error
         assert line.startswith("design 'method-three'") and len(line.splitlines()) == 1
-        page.get_by_text(line).wait_for(timeout=30_000)
+        # At the top, under the field and in the Check folder (issue 21).
+        page.get_by_text(line).first.wait_for(timeout=30_000)
         assert app.state.design == before and app.state.evaluation.design == before.ident()
         app.tabs.design.open_design(THREE, "method-three")          # put the form back
-        page.get_by_text(line).wait_for(state="detached", timeout=30_000)
+        wait_for(lambda: page.get_by_text(line).count() == 0, 30, "the line to go")
 
 
 def test_the_people_controls_render_and_choosing_a_person_changes_the_view(browser, fresh,
