@@ -390,9 +390,9 @@ def test_a_design_error_shows_under_its_field_names_the_design_and_stops_the_che
     studio.select("Sequence", "Sequence 2")
     wait_for(lambda: app.tabs.design.sequence == 1, 10, "the second sequence")
     box = studio.field("Presses")
-    box.fill("menu, menu, cancel")
-    box.press("Tab")
-    wait_for(lambda: st.design_error, 30, "the error")
+    # Type only once the page's form shows that sequence (its redraw could land after).
+    wait_for(lambda: box.input_value() == "menu, back, cancel", 30, "sequence 2 in the form")
+    type_into(studio, "Presses", "menu, menu, cancel", lambda: st.design_error)
     line = st.design_error
     # The design by its current name; the sequence and press as the form numbers them.
     assert line.startswith("design 'kiosk', Sequence 2, press 2: "), line
@@ -400,10 +400,14 @@ def test_a_design_error_shows_under_its_field_names_the_design_and_stops_the_che
     # Under the field being edited, in red...
     err = page.get_by_text(line).locator("visible=true")
     wait_for(lambda: err.count() >= 2, 30, "the line at the top and under the field")
-    field = box.bounding_box()
-    below = [b for b in (e.bounding_box() for e in err.all())
-             if b and 0 <= b["y"] - (field["y"] + field["height"]) < 60]
-    assert below, (field, [e.bounding_box() for e in err.all()])
+
+    def gaps() -> list[float]:
+        """Pixels from the field's bottom to the top of each copy of the line (one read)."""
+        return page.evaluate("([f, ...lines]) => lines.map((e) => e.getBoundingClientRect()"
+                             ".top - f.getBoundingClientRect().bottom)",
+                             [box.element_handle(), *(e.element_handle() for e in err.all())])
+
+    wait_for(lambda: any(0 <= g < 60 for g in gaps()), 30, "the line right under the field")
     color = page.evaluate("(el) => getComputedStyle(el).color",
                           err.last.element_handle())
     assert color == "rgb(192, 57, 43)", color
@@ -413,9 +417,7 @@ def test_a_design_error_shows_under_its_field_names_the_design_and_stops_the_che
     page.get_by_text("Not valid:", exact=False).first.wait_for(timeout=30_000)
     assert page.get_by_text("is valid", exact=False).count() == 0
     # Fixed: the line goes from under the field, and the check comes back.
-    box.fill("menu, back, cancel")
-    box.press("Tab")
-    wait_for(lambda: not st.design_error, 30, "the fix")
+    type_into(studio, "Presses", "menu, back, cancel", lambda: not st.design_error)
     page.get_by_text("is valid", exact=False).first.wait_for(timeout=60_000)
     assert page.get_by_text(line).count() == 0
 
