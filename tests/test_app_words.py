@@ -10,7 +10,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from apphelpers import wait_for
 from test_app_browser import LOAD_TIMEOUT_MS, Studio, screenshot_on_failure  # noqa: F401
 
@@ -35,8 +34,9 @@ def browser():
 
 @pytest.fixture(scope="module")
 def app(tmp_path_factory):
-    from studio.app.server import StudioApp
     from apphelpers import free_port
+
+    from studio.app.server import StudioApp
 
     a = StudioApp(port=free_port(), sessions_dir=str(tmp_path_factory.mktemp("words-sessions")))
     assert a.scene_ready.wait(120) and not a.load_error, a.load_error
@@ -99,6 +99,17 @@ def test_the_replay_and_compare_say_units_and_directions(studio):
 
 
 # -- item 3: the user's view ------------------------------------------------------------------
+def first_view(s: Studio):
+    """The page's camera once the view a new page gets (on connect) is in place, so that it
+    cannot land after a view or a drag of the test."""
+    from studio.app.view import DEFAULT_VIEW, view_of
+
+    cam = s.client.camera
+    start = view_of(DEFAULT_VIEW, s.app.scene)[0]
+    wait_for(lambda: np.allclose(cam.position, start, atol=1e-4), 30, "the page's first view")
+    return cam
+
+
 def _front_hits(origin: np.ndarray, targets: np.ndarray, tris: np.ndarray) -> np.ndarray:
     """For each ray origin -> target, whether a front-facing triangle (as the browser draws
     it: back faces are culled) lies strictly between them (Moller-Trumbore)."""
@@ -144,11 +155,11 @@ def test_the_users_view_sits_at_the_eyes_and_hides_no_cell(studio):
     from studio.app.view import EYES, eye_point, project
 
     app, page = studio.app, studio.page
+    cam = first_view(studio)
     app.tabs.design.open_design(PANEL, "settings-panel.toml")
     assert app.wait_idle(120)
     page.get_by_role("button", name=EYES, exact=True).click()
     eye, centre = eye_point(app.drawing.scene), np.asarray(app.scene.canvas_centre)
-    cam = studio.client.camera
     wait_for(lambda: np.allclose(cam.position, eye, atol=1e-4)
              and np.allclose(cam.look_at, centre, atol=1e-4), 30, "the camera at the eyes")
     # The eye point is the scene's own: the canvas is placed from it.
@@ -161,10 +172,12 @@ def test_the_users_view_sits_at_the_eyes_and_hides_no_cell(studio):
             corners.append((u + du * c.cell_width * 0.45, v + dv * c.cell_height * 0.45))
         points.append((u, v))
     world = app.scene.uv_to_world(np.array(corners + points))
-    # Every cell is on screen...
-    for p in world:
-        x, y = project(cam, p)
-        assert 0.0 <= x <= 1.0 and 0.0 <= y <= 1.0, (p, x, y)
+    # Every cell is on screen (as the page reports its camera once it has settled)...
+    def on_screen() -> bool:
+        return all(0.0 <= x <= 1.0 and 0.0 <= y <= 1.0
+                   for x, y in (project(cam, p) for p in world))
+
+    wait_for(on_screen, 30, f"every cell on screen ({[project(cam, p) for p in world[:4]]})")
     # ... and nothing drawn (skull, arm, controller) stands between the eyes and any of it.
     hidden = _front_hits(eye, world, _drawn_triangles(app))
     assert not hidden.any(), [i // 4 if i < 4 * c.n_cells else i - 4 * c.n_cells
@@ -283,12 +296,12 @@ def test_a_refused_rl_replay_says_one_line_and_prints_no_traceback(browser, tmp_
 
 def test_dragging_a_pinned_button_says_where_it_is_pinned_and_moves_nothing(studio):
     app, page = studio.app, studio.page
+    cam = first_view(studio)
     app.tabs.design.open_design(PANEL, "settings-panel.toml")
     assert app.wait_idle(120)
     page.get_by_text("layout 21,", exact=False).first.wait_for(timeout=30_000)
     cells = app.state.layout.cells
     assert cells[0] == 21
-    cam = studio.client.camera
     before = np.asarray(cam.position).copy(), np.asarray(cam.wxyz).copy()
     studio.drag(app.view.button_world(0), app.view.cell_world(20))
     page.get_by_text("Refused: button 'ok' is pinned to cell 21 (constraints.pinned) and "
@@ -301,6 +314,7 @@ def test_dragging_a_pinned_button_says_where_it_is_pinned_and_moves_nothing(stud
 
 def test_cost_map_values_stand_clear_of_the_buttons_labels(studio):
     app, page = studio.app, studio.page
+    first_view(studio)
     app.tabs.design.open_design(PANEL, "settings-panel.toml")
     assert app.wait_idle(120)
     page.get_by_label("Cost map overlay").check()

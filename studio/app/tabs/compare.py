@@ -24,8 +24,8 @@ from studio.app.jobs import config_design, config_design_name, design_config
 from studio.app.tabs.base import Tab
 from studio.app.tabs.layout import error_markdown
 from studio.errors import StudioError
-from studio.glossary import COMPARABLE, DIRECTION, figure_note
 from studio.evaluate.store import Job, StoreError
+from studio.glossary import COMPARABLE, DIRECTION, figure_note
 
 DEFAULT_TRIALS = 10
 COSTMAP_TRIALS = 3            # the report's cost map: trials per cell (as `studio report`)

@@ -28,10 +28,10 @@ from studio.design.design import MAX_BUTTONS, Design
 from studio.design.geometry import Layout
 from studio.design.space import LayoutSpace
 from studio.errors import StudioError
-from studio.glossary import DIRECTION, figure_note
 from studio.evaluate.evaluation import costmap, costmap_task
 from studio.evaluate.population import body_of
 from studio.evaluate.store import Job
+from studio.glossary import DIRECTION, figure_note
 
 NO_CANDIDATES = "(none yet)"
 ERROR_COLOR = "#c0392b"

@@ -13,6 +13,7 @@ tab reports.
 
 from __future__ import annotations
 
+from studio.app.designform import form_words
 from studio.app.people import (
     ARMS,
     SEXES,
@@ -25,7 +26,6 @@ from studio.app.people import (
     population_markdown,
     remove_person,
 )
-from studio.app.designform import form_words
 from studio.design.design import DesignError
 from studio.evaluate.population import OBJECTIVES
 from studio.evaluate.population import body_of as same_body
