@@ -457,3 +457,27 @@ def test_an_upload_in_one_tab_shows_no_toast_in_another(browser, studio, tmp_pat
         assert not any("Uploading" in t for t in other.toasts()), other.toasts()
     finally:
         other.close()
+
+
+def test_the_replays_button_colours_stay_in_the_replay_tab(studio):
+    from studio.app.view import BUTTON_COLORS
+
+    app, page = studio.app, studio.page
+    buttons = app.view._buttons
+    studio.tab("Replay")
+    page.get_by_text(re.compile(r"planner user on layout 8,9,10")).wait_for(timeout=30_000)
+    slider = page.get_by_role("slider").first
+    page.get_by_role("button", name="Play", exact=True).click()
+    wait_for(lambda: float(slider.get_attribute("aria-valuenow")) >= app.state.replay.duration
+             - 1e-6, 60, "the replay's end")
+    wait_for(lambda: all(b.color == BUTTON_COLORS["pressed"] for b in buttons), 30,
+             "every button green")
+    # Another tab: the editor's colours.
+    studio.tab("Layout")
+    wait_for(lambda: all(b.color == BUTTON_COLORS["idle"] for b in buttons), 30,
+             "the editor's colours in the Layout tab")
+    assert page.get_by_role("button", name="Replay tab left").is_visible() is False
+    # Back in the Replay tab: the replay's colours at its playhead.
+    studio.tab("Replay")
+    wait_for(lambda: all(b.color == BUTTON_COLORS["pressed"] for b in buttons), 30,
+             "the replay's colours again")

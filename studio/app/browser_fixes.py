@@ -16,6 +16,11 @@ refused empty file. The fix hands the client a one-space file of the same name i
 (in the capture phase of the file input's change, before React's handler reads it): the
 upload then takes the ordinary path, whose toast a refusal removes, and the studio refuses
 it as empty (whitespace is no JSON).
+
+``tab_watch``: viser does not tell the server which tab of the page is shown. The script
+hides two of the studio's GUI buttons and presses one when the designer leaves a given
+tab (clicks another tab) and the other when they come back to it, so the server can undo
+what that tab showed in the shared 3D view (the Replay tab's button colours).
 """
 
 from __future__ import annotations
@@ -61,3 +66,35 @@ def install(server) -> None:
 
     for source in SCRIPTS:
         server.gui._websock_interface.queue_message(_messages.RunJavascriptMessage(source=source))
+
+
+TAB_WATCH = """
+(() => {
+  const [tab, left, shown] = %s;
+  const key = "__studioTabWatch" + tab;
+  if (window[key]) return;
+  window[key] = true;
+  const style = document.createElement("style");
+  style.textContent = [left, shown].map((id) =>
+    `[id="${id}"], div:has(> [id="${id}"]) { display: none !important; }`).join("\\n");
+  document.head.appendChild(style);
+  document.addEventListener("click", (ev) => {
+    const t = ev.target instanceof Element ? ev.target.closest('[role="tab"]') : null;
+    if (t === null) return;
+    const button = document.getElementById(t.innerText.trim() === tab ? shown : left);
+    if (button !== null) button.click();
+  }, true);
+})();
+"""
+
+
+def tab_watch(server, tab: str, left, shown) -> None:
+    """Press GUI button ``left`` when the page leaves tab ``tab``, ``shown`` when it comes
+    back to it; both buttons hidden (every client, present and future)."""
+    import json
+
+    from viser import _messages
+
+    ids = json.dumps([tab, left._impl.uuid, shown._impl.uuid])
+    server.gui._websock_interface.queue_message(
+        _messages.RunJavascriptMessage(source=TAB_WATCH % ids))

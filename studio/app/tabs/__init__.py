@@ -18,6 +18,7 @@ from __future__ import annotations
 
 from typing import Iterator
 
+from studio.app import browser_fixes
 from studio.app.tabs.base import Tab
 from studio.app.tabs.compare import CompareTab
 from studio.app.tabs.design import DesignTab
@@ -47,6 +48,9 @@ class Tabs:
         # Under every tab: what each term and muscle code means (closed until asked).
         with gui.add_folder("Glossary", expand_by_default=False):
             self._glossary = gui.add_markdown(glossary_markdown())
+        self.replay.watch_tabs(gui)
+        browser_fixes.tab_watch(app.server, "Replay", self.replay.gui_left,
+                                self.replay.gui_shown)
         for tab in self:
             tab.ready()
 

@@ -96,6 +96,28 @@ class ReplayTab(Tab):
             self.gui_effort = gui.add_plotly(empty_figure("C_eff(t) appears after a rollout"),
                                              aspect=0.75, config=PLOT_CONFIG)
 
+    def watch_tabs(self, gui) -> None:
+        """Two hidden buttons that the page presses when the designer leaves the Replay tab
+        and comes back to it (``browser_fixes.tab_watch``: viser tells the server nothing
+        of the page's tabs), so the replay's button colours show in the Replay tab only."""
+        self.gui_left = gui.add_button("Replay tab left")
+        self.gui_left.on_click(lambda ev: self.left())
+        self.gui_shown = gui.add_button("Replay tab shown")
+        self.gui_shown.on_click(lambda ev: self.shown())
+
+    def left(self) -> None:
+        """The page left the Replay tab: the buttons take the editor's colours (paused)."""
+        with self.app.lock:
+            st = self.app.state
+            st.playing = False
+            if self.app.view is not None:
+                self.app.view.set_button_states(["idle"] * len(st.layout))
+
+    def shown(self) -> None:
+        """The page shows the Replay tab again: the frame at the playhead, its colours too."""
+        with self.app.lock:
+            self.draw_frame()
+
     # -- the replay on screen --------------------------------------------------------------
     def set_replay(self, replay: Replay | None) -> None:
         """Show a new replay from its start (call under the lock).
