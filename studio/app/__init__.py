@@ -28,7 +28,10 @@ The core the tabs draw on (pure Python or numpy/MuJoCo, testable without a brows
   store, each on its design.
 - ``sessions``: layout export/import as JSON in metres, with the design (format version 2).
 - ``stopping``: SIGINT/SIGTERM only request the stop; ``upload``: no "uploaded" toast for
-  a refused file; ``browser_fixes``: JavaScript fixes for viser's client.
+  a refused file (nor in other tabs); ``browser_fixes``: JavaScript fixes for viser's
+  client (and the page's tab changes told to the server).
+- ``studio.glossary`` (outside the app: no MuJoCo, the CLI reads it too): each term and
+  muscle code in a sentence, each figure's unit and direction.
 - ``bench_hooks``: server-side latencies for ``python -m studio bench``;
   ``screenshots``: the README's screenshots.
 """
