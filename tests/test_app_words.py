@@ -481,3 +481,60 @@ def test_the_replays_button_colours_stay_in_the_replay_tab(studio):
     studio.tab("Replay")
     wait_for(lambda: all(b.color == BUTTON_COLORS["pressed"] for b in buttons), 30,
              "the replay's colours again")
+
+
+def _canvas_pixels(studio, design) -> np.ndarray:
+    """The page's pixels (RGB) over the bounding box of the canvas as the camera sees it."""
+    import io
+
+    from PIL import Image
+
+    scene = studio.app.drawing.scene
+    c = design.canvas
+    corners = scene.uv_to_world([(su * c.width / 2, sv * c.height / 2)
+                                 for su in (-1, 1) for sv in (-1, 1)])
+    xy = np.array([studio.screen(p) for p in corners])
+    (x0, y0), (x1, y1) = xy.min(axis=0), xy.max(axis=0)
+    png = studio.page.screenshot(clip={"x": float(x0), "y": float(y0),
+                                       "width": float(x1 - x0), "height": float(y1 - y0)})
+    return np.asarray(Image.open(io.BytesIO(png)).convert("RGB"), dtype=int)
+
+
+def _blue(studio) -> float:
+    """The share of the canvas's place that is button blue (both the studio's buttons and
+    the exported file's are blue; the canvas and the room are grey and white)."""
+    px = _canvas_pixels(studio, THREE)
+    r, b = px[..., 0], px[..., 2]
+    return float(np.mean((b > 150) & (b - r > 40)))
+
+
+def test_export_glb_writes_the_file_and_the_studio_draws_that_file_on_the_canvas(studio):
+    """Sessions -> Export .glb: the file trimesh reads back (named meshes), drawn by viser
+    itself (add_glb) at the eye point in place of the studio's canvas: its buttons are what
+    is seen there, and Hide brings the studio's canvas back."""
+    import trimesh
+
+    app, page = studio.app, studio.page
+    assert app.tabs.sessions.save_layout("glb export", "")
+    app.tabs.sessions.refresh_layouts(select="glb export")
+    studio.tab("Sessions")
+    studio.select("Saved layouts", "glb export")
+    page.get_by_role("button", name="Export .glb", exact=True).click()
+    page.get_by_text("Exported saved layout 'glb export'", exact=False).wait_for(timeout=30_000)
+    path = app.store.path.parent / "exports" / "glb_export.glb"
+    scene = trimesh.load(path)
+    assert {"canvas", "1", "2", "3"} <= set(scene.geometry)
+    try:
+        handle = app.tabs.sessions.export_preview
+        assert handle is not None and not app.view._canvas_nodes[0].visible
+        # The file's buttons are the only blue over the canvas's place: the studio's own
+        # canvas and buttons are hidden while the file is shown.
+        wait_for(lambda: _blue(studio) > 0.05, 60, "the exported file's buttons drawn")
+        handle.visible = False
+        wait_for(lambda: _blue(studio) < 0.01, 60, "nothing blue once the file is hidden")
+    finally:
+        app.tabs.sessions.hide_export()
+        app.store.delete_layout("glb export")
+        app.tabs.sessions.refresh_layouts()
+    assert app.tabs.sessions.export_preview is None and app.view._canvas_nodes[0].visible
+    wait_for(lambda: _blue(studio) > 0.05, 60, "the studio's own buttons drawn again")

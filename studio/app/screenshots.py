@@ -21,6 +21,8 @@ walkthrough and writes PNGs to ``static/screenshots/``:
 10. ``eyes.png``     the user's view on the settings panel with the cost map: the camera
                      at the person's eye point looking at the canvas centre, every cell
                      in sight, the control panel folded (``--only eyes`` takes just this one)
+11. ``export.png``   Sessions -> Export .glb: the exported file drawn by viser over the
+                     canvas it was made from (``--only export`` takes just this one)
 """
 
 from __future__ import annotations
@@ -149,6 +151,34 @@ def take_eyes(out: Path = OUT) -> list[Path]:
     return [path]
 
 
+def take_export(out: Path = OUT) -> list[Path]:
+    """11. A saved layout exported as .glb and that file drawn in the 3D view."""
+    from playwright.sync_api import sync_playwright
+
+    from studio.app.server import StudioApp
+
+    out.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory() as tmp:
+        app = StudioApp(port=_free_port(), sessions_dir=tmp)
+        try:
+            app.scene_ready.wait(120)
+            app.wait_idle(120)
+            with sync_playwright() as p:
+                browser = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+                page, client = _open_page(app, browser)
+                assert app.tabs.sessions.save_layout("centre row", "")
+                app.tabs.sessions.refresh_layouts(select="centre row")
+                page.get_by_role("tab", name="Sessions").click()
+                page.get_by_role("button", name="Export .glb", exact=True).click()
+                page.get_by_text("Exported saved layout 'centre row'", exact=False).wait_for(
+                    timeout=30_000)
+                path = _shot(page, out / "export.png", 2.5)
+                browser.close()
+        finally:
+            app.stop()
+    return [path]
+
+
 def take(out: Path = OUT, job_budget: int = 30) -> list[Path]:
     from playwright.sync_api import sync_playwright
 
@@ -269,7 +299,8 @@ def main(argv: list[str] | None = None) -> int:
                                 description="write the studio's README screenshots")
     p.add_argument("--out", default=str(OUT))
     p.add_argument("--job-budget", type=int, default=30)
-    p.add_argument("--only", choices=("people", "eyes"), help="take just this screenshot")
+    p.add_argument("--only", choices=("people", "eyes", "export"),
+                   help="take just this screenshot")
     args = p.parse_args(argv)
     if args.only == "people":
         take_people(Path(args.out))
@@ -277,9 +308,13 @@ def main(argv: list[str] | None = None) -> int:
     if args.only == "eyes":
         take_eyes(Path(args.out))
         return 0
+    if args.only == "export":
+        take_export(Path(args.out))
+        return 0
     take(Path(args.out), args.job_budget)
     take_people(Path(args.out))
     take_eyes(Path(args.out))
+    take_export(Path(args.out))
     return 0
 
 

@@ -44,7 +44,7 @@ from studio.design.design import Design
 from studio.design.geometry import CANVAS as METHOD_CANVAS
 from studio.design.geometry import Layout
 from studio.evaluate.evaluation import CellCost
-from studio.sim.scene import Scene
+from studio.sim.scene import FORWARD, RIGHT, UP, Scene
 
 ROOT = "/studio"
 BUTTON_DEPTH = 0.012
@@ -79,6 +79,16 @@ def eye_point(scene: Scene) -> np.ndarray:
     data = scene.make_data()
     scene.set_posture(data, scene.rest_z)
     return scene.eye(data)
+
+
+def export_pose(scene: Scene) -> tuple[np.ndarray, np.ndarray]:
+    """(wxyz, position) of an exported layout's frame in the world (``studio.design.
+    export_glb``: origin at the eye point, +X the user's right, +Y up, -Z ahead), so the
+    exported file drawn with them lies on ``scene``'s canvas."""
+    import viser.transforms as tf
+
+    rotation = np.column_stack([RIGHT, UP, -FORWARD])
+    return tf.SO3.from_matrix(rotation).wxyz, eye_point(scene)
 
 
 DEFAULT_FOV = np.radians(75.0)    # viser's vertical field of view
@@ -296,6 +306,12 @@ class SceneView:
             self._canvas_nodes.clear()
             self.scene, self.design, self.canvas = scene, design, scene.canvas
             self._build_canvas()
+
+    def show_canvas(self, visible: bool) -> None:
+        """Show or hide the studio's canvas, its grid and buttons (``/studio/canvas``), e.g.
+        while an exported file is drawn in its place."""
+        if self._canvas_nodes:
+            self._canvas_nodes[0].visible = visible
 
     def _add(self, node):
         self._canvas_nodes.append(node)

@@ -35,6 +35,9 @@ SAVE_CHOICES = ("Replace", "Keep both", "Cancel")
 DELETE_CHOICES = ("Yes, delete", "Cancel")
 
 
+EXPORT_NODE = "/export/layout"     # where the studio draws an exported .glb
+
+
 def _layout_text(cells) -> str:
     return ",".join(map(str, cells))
 
@@ -42,6 +45,7 @@ def _layout_text(cells) -> str:
 class SessionsTab(Tab):
     title = "Sessions"
     icon = viser.Icon.DEVICE_FLOPPY
+    export_preview = None          # the handle of the exported .glb drawn in the 3D view
 
     # -- GUI -------------------------------------------------------------------------------
     def build(self, gui) -> None:
@@ -58,7 +62,8 @@ class SessionsTab(Tab):
         with gui.add_folder("Saved layouts"):
             self.gui_layouts = gui.add_dropdown("Saved layouts", (NO_LAYOUTS,),
                                                 hint="every saved layout, on its design")
-            self.gui_layout_action = gui.add_button_group("Layout", ("Load", "Export", "Delete"))
+            self.gui_layout_action = gui.add_button_group("Layout", ("Load", "Export", "Export .glb",
+                                                                     "Delete"))
             self.gui_layout_action.on_click(self._on_layout_action)
             self.gui_delete_confirm = gui.add_button_group("Delete it?", DELETE_CHOICES,
                                                            visible=False)
@@ -66,6 +71,9 @@ class SessionsTab(Tab):
             self.gui_undo_delete = gui.add_button("Undo delete", icon=viser.Icon.ARROW_BACK_UP,
                                                   visible=False)
             self.gui_undo_delete.on_click(lambda ev: self.undo_delete())
+            self.gui_hide_export = gui.add_button("Hide the exported file", visible=False,
+                                                  hint="the .glb drawn in the 3D view")
+            self.gui_hide_export.on_click(lambda ev: self.hide_export())
             self.gui_rename_to = gui.add_text("Rename to", "")
             self.gui_rename = gui.add_button("Rename")
             self.gui_rename.on_click(lambda ev: self.rename_layout())
@@ -100,6 +108,8 @@ class SessionsTab(Tab):
             self.load_layout(name)
         elif ev.target.value == "Export":
             self.export_layout(name, ev.client)
+        elif ev.target.value == "Export .glb":
+            self.export_glb(name, ev.client)
         else:
             self.ask_delete(name)
 
@@ -281,6 +291,57 @@ class SessionsTab(Tab):
                  f"'{design.name}') to {path} (button names, sizes and centres in metres "
                  "from the canvas centre, and the design).")
         return path
+
+    def export_glb(self, name: str | None = None, client=None) -> Path | None:
+        """Write the saved layout ``name`` (default: the selected one) as glTF 2.0 binary,
+        ``sessions/exports/<name>.glb`` (``studio.design.export_glb``: named meshes in
+        metres, the eye point at the origin), offer it as a download and draw the file
+        itself in the 3D view at the eye point of the person on screen (``/export``), in
+        place of the studio's canvas until ``hide_export``."""
+        from studio.app.view import export_pose
+        from studio.design.export_glb import layout_glb
+
+        name = self.gui_layouts.value if name is None else name
+        if name == NO_LAYOUTS:
+            self.say("Nothing to export: save a layout first (Save layout), then export it.",
+                     error=True)
+            return None
+        try:
+            d = self.app.store.get_layout(name)
+            design = self._design_of(d)
+            data = layout_glb(d.layout, design, d.name)
+        except StudioError as exc:
+            self.say(f"Not exported: {exc}", error=True)
+            return None
+        folder = self.app.store.path.parent / "exports"
+        folder.mkdir(parents=True, exist_ok=True)
+        path = folder / (re.sub(r"\s+", "_", d.name) + ".glb")
+        path.write_bytes(data)
+        if client is not None:
+            client.send_file_download(path.name, data)
+        if self.app.drawing is not None:
+            wxyz, position = export_pose(self.app.drawing.scene)
+            self.export_preview = self.app.server.scene.add_glb(
+                EXPORT_NODE, data, wxyz=tuple(wxyz), position=tuple(position),
+                cast_shadow=False)
+            self.gui_hide_export.visible = True
+            if self.app.view is not None:
+                self.app.view.show_canvas(False)      # the file's own canvas in its place
+        self.say(f"Exported saved layout '{d.name}' (layout {_layout_text(d.layout)} on design "
+                 f"'{design.name}') to {path}: glTF 2.0 for Unity, Unreal, Blender and WebXR, "
+                 "the canvas and each button by name, in metres, with the user's eye point at "
+                 "the origin (+X right, +Y up, -Z ahead). The 3D view shows the file itself in "
+                 "place of the canvas (Hide the exported file brings the canvas back).")
+        return path
+
+    def hide_export(self) -> None:
+        """Remove the exported file from the 3D view."""
+        if self.export_preview is not None:
+            self.export_preview.remove()
+            self.export_preview = None
+        if self.app.view is not None:
+            self.app.view.show_canvas(True)
+        self.gui_hide_export.visible = False
 
     def import_layout(self, content: bytes) -> bool:
         try:
