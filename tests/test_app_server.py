@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import signal
 import socket
 import subprocess
@@ -227,6 +228,10 @@ def test_compare_job_runs_in_the_background(app):
     assert app.store.get_job(job).status == "done"
     assert "| centre | 8,9,10 |" in app.tabs.compare.gui_result.content
     assert "Friedman" in app.tabs.compare.gui_result.content
+    # The verdict in words, the layouts by their saved names (issue 21 item 2).
+    words = re.search(r"\*\*In words:\*\* (.*)\.", app.tabs.compare.gui_result.content)
+    assert words and re.match(r"(centre|top) is \d+ % (less|more) tiring than (top|centre) "
+                              r"\(95 % CI .*, p .*, 3 paired trials", words.group(1)), words
     fig = app.tabs.compare.gui_box.figure
     boxes = [t for t in fig.data if t.type == "box"]
     assert len(boxes) == 2 and len(boxes[0].y) == 3 and all(b.boxmean for b in boxes)

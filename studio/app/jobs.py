@@ -245,7 +245,7 @@ def _job_main(store_path: str, job_id: int, kind: str, config: dict, event,
                 store.update_job(job_id, status="interrupted" if cancel.orphaned() else "cancelled")
                 store.close()
                 return
-            out = cmp.to_json()
+            out = cmp.to_json(config.get("names"))        # verdicts name the saved layouts
             out["table"] = cmp.table()
             out["names"] = config.get("names")
             best = min(cmp.evaluations, key=lambda e: e.mean)

@@ -178,6 +178,9 @@ class CompareTab(Tab):
                          f"{e['std']:.3f} | {x['success_rate']:.0%} |"
                          + (f" {worst.get('worst_person')} ({worst.get('worst', 0):.3f}) |"
                             if people else ""))
+        verdicts = [v["sentence"] for v in res.get("verdicts", [])]
+        if verdicts:
+            lines += ["", "**In words:** " + "; ".join(verdicts) + "."]
         f = res.get("friedman", {})
         lines.append("")
         if f.get("chi2") is None:
