@@ -32,6 +32,7 @@ import socket
 import sys
 import tempfile
 import time
+from contextlib import contextmanager
 from pathlib import Path
 
 CHROMIUM = "/usr/bin/chromium"
@@ -94,89 +95,66 @@ def _shot(page, path: Path, settle: float = 1.5) -> Path:
     return path
 
 
-def take_people(out: Path = OUT) -> list[Path]:
-    """9. The People folder on the three people's design, the left-handed woman chosen."""
+@contextmanager
+def _studio_page(design_file: Path | None = None):
+    """A studio on a free port with a throw-away sessions folder (on ``design_file``, or
+    the method's design), and one chromium page on it: yields (app, page, client)."""
     from playwright.sync_api import sync_playwright
 
     from studio.app.server import StudioApp
     from studio.design.design import load_design
 
-    out.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory() as tmp:
-        app = StudioApp(port=_free_port(), sessions_dir=tmp,
-                        design=load_design(THREE_PEOPLE), design_source=THREE_PEOPLE.name)
+        extra = ({"design": load_design(design_file), "design_source": design_file.name}
+                 if design_file is not None else {})
+        app = StudioApp(port=_free_port(), sessions_dir=tmp, **extra)
         try:
             app.scene_ready.wait(120)
             app.wait_idle(120)
             with sync_playwright() as p:
                 browser = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
                 page, client = _open_page(app, browser)
-                app.set_view(client, "Front")          # both shoulders in view
-                page.get_by_text("Population F =", exact=False).wait_for(timeout=30_000)
-                path = _shot(page, out / "people.png", 2.5)
+                yield app, page, client
                 browser.close()
         finally:
             app.stop()
-    return [path]
+
+
+def take_people(out: Path = OUT) -> list[Path]:
+    """9. The People folder on the three people's design, the left-handed woman chosen."""
+    out.mkdir(parents=True, exist_ok=True)
+    with _studio_page(THREE_PEOPLE) as (app, page, client):
+        app.set_view(client, "Front")          # both shoulders in view
+        page.get_by_text("Population F =", exact=False).wait_for(timeout=30_000)
+        return [_shot(page, out / "people.png", 2.5)]
 
 
 def take_eyes(out: Path = OUT) -> list[Path]:
     """10. The user's view of the 4 x 8 settings panel, the cost map on."""
-    from playwright.sync_api import sync_playwright
-
-    from studio.app.server import StudioApp
     from studio.app.view import EYES
-    from studio.design.design import load_design
 
     out.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory() as tmp:
-        app = StudioApp(port=_free_port(), sessions_dir=tmp, design=load_design(PANEL),
-                        design_source=PANEL.name)
-        try:
-            app.scene_ready.wait(120)
-            app.wait_idle(120)
-            with sync_playwright() as p:
-                browser = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
-                page, client = _open_page(app, browser)
-                page.get_by_role("button", name=EYES, exact=True).click()
-                page.get_by_label("Cost map overlay").check()
-                _wait(lambda: app.state.costmap is not None, 300, "the cost map")
-                # The floating panel would cover the canvas's right columns: fold it up,
-                # as a designer does with its "minimize" button to look.
-                page.get_by_role("button", name="Minimize panel").first.click()
-                path = _shot(page, out / "eyes.png", 2.5)
-                browser.close()
-        finally:
-            app.stop()
-    return [path]
+    with _studio_page(PANEL) as (app, page, client):
+        page.get_by_role("button", name=EYES, exact=True).click()
+        page.get_by_label("Cost map overlay").check()
+        _wait(lambda: app.state.costmap is not None, 300, "the cost map")
+        # The floating panel would cover the canvas's right columns: fold it up, as a
+        # designer does with its "minimize" button to look.
+        page.get_by_role("button", name="Minimize panel").first.click()
+        return [_shot(page, out / "eyes.png", 2.5)]
 
 
 def take_export(out: Path = OUT) -> list[Path]:
     """11. A saved layout exported as .glb and that file drawn in the 3D view."""
-    from playwright.sync_api import sync_playwright
-
-    from studio.app.server import StudioApp
-
     out.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory() as tmp:
-        app = StudioApp(port=_free_port(), sessions_dir=tmp)
-        try:
-            app.scene_ready.wait(120)
-            app.wait_idle(120)
-            with sync_playwright() as p:
-                browser = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
-                page, client = _open_page(app, browser)
-                assert app.tabs.sessions.save_layout("centre row", "")
-                app.tabs.sessions.refresh_layouts(select="centre row")
-                page.get_by_role("tab", name="Sessions").click()
-                page.get_by_role("button", name="Export .glb", exact=True).click()
-                page.get_by_text("Exported saved layout 'centre row'", exact=False).wait_for(
-                    timeout=30_000)
-                path = _shot(page, out / "export.png", 2.5)
-                browser.close()
-        finally:
-            app.stop()
-    return [path]
+    with _studio_page() as (app, page, client):
+        assert app.tabs.sessions.save_layout("centre row", "")
+        app.tabs.sessions.refresh_layouts(select="centre row")
+        page.get_by_role("tab", name="Sessions").click()
+        page.get_by_role("button", name="Export .glb", exact=True).click()
+        page.get_by_text("Exported saved layout 'centre row'", exact=False).wait_for(
+            timeout=30_000)
+        return [_shot(page, out / "export.png", 2.5)]
 
 
 def take(out: Path = OUT, job_budget: int = 30) -> list[Path]:

@@ -266,9 +266,10 @@ class SessionsTab(Tab):
         return True
 
     # -- export, import --------------------------------------------------------------------
-    def export_layout(self, name: str | None = None, client=None) -> Path | None:
-        """Write the saved layout ``name`` (default: the selected one) with its design as
-        ``sessions/exports/<name>.layout.json`` and offer it as a download."""
+    def _export(self, name: str | None, suffix: str, content, client):
+        """Write the saved layout ``name`` (default: the selected one) as
+        ``sessions/exports/<name><suffix>``, ``content(saved, design)`` giving its bytes,
+        and offer it as a download: (path, saved, design, bytes), or None (said why)."""
         name = self.gui_layouts.value if name is None else name
         if name == NO_LAYOUTS:
             self.say("Nothing to export: save a layout first (Save layout), then export it.",
@@ -277,16 +278,26 @@ class SessionsTab(Tab):
         try:
             d = self.app.store.get_layout(name)
             design = self._design_of(d)
-            text = export_text(Layout(d.layout, design.canvas), design, d.name, d.notes)
+            data = content(d, design)
         except StudioError as exc:
             self.say(f"Not exported: {exc}", error=True)
             return None
         folder = self.app.store.path.parent / "exports"
         folder.mkdir(parents=True, exist_ok=True)
-        path = folder / (re.sub(r"\s+", "_", d.name) + ".layout.json")
-        path.write_text(text, encoding="utf-8")
+        path = folder / (re.sub(r"\s+", "_", d.name) + suffix)
+        path.write_bytes(data)
         if client is not None:
-            client.send_file_download(path.name, text.encode("utf-8"))
+            client.send_file_download(path.name, data)
+        return path, d, design, data
+
+    def export_layout(self, name: str | None = None, client=None) -> Path | None:
+        """Write the saved layout ``name`` (default: the selected one) with its design as
+        ``sessions/exports/<name>.layout.json`` and offer it as a download."""
+        out = self._export(name, ".layout.json", lambda d, design: export_text(
+            Layout(d.layout, design.canvas), design, d.name, d.notes).encode("utf-8"), client)
+        if out is None:
+            return None
+        path, d, design, _ = out
         self.say(f"Exported saved layout '{d.name}' (layout {_layout_text(d.layout)} on design "
                  f"'{design.name}') to {path} (button names, sizes and centres in metres "
                  "from the canvas centre, and the design).")
@@ -301,24 +312,11 @@ class SessionsTab(Tab):
         from studio.app.view import export_pose
         from studio.design.export_glb import layout_glb
 
-        name = self.gui_layouts.value if name is None else name
-        if name == NO_LAYOUTS:
-            self.say("Nothing to export: save a layout first (Save layout), then export it.",
-                     error=True)
+        out = self._export(name, ".glb", lambda d, design: layout_glb(d.layout, design, d.name),
+                           client)
+        if out is None:
             return None
-        try:
-            d = self.app.store.get_layout(name)
-            design = self._design_of(d)
-            data = layout_glb(d.layout, design, d.name)
-        except StudioError as exc:
-            self.say(f"Not exported: {exc}", error=True)
-            return None
-        folder = self.app.store.path.parent / "exports"
-        folder.mkdir(parents=True, exist_ok=True)
-        path = folder / (re.sub(r"\s+", "_", d.name) + ".glb")
-        path.write_bytes(data)
-        if client is not None:
-            client.send_file_download(path.name, data)
+        path, d, design, data = out
         if self.app.drawing is not None:
             wxyz, position = export_pose(self.app.drawing.scene)
             self.export_preview = self.app.server.scene.add_glb(
