@@ -2,7 +2,8 @@
 
     python scripts/figures.py run [SECTION ...]   # run the commands, keep their results
     python scripts/figures.py render              # write the numbers into README.md, docs/*.md
-    python scripts/figures.py check               # exit 1 if any document disagrees
+    python scripts/figures.py check               # exit 1 if any document disagrees or a
+                                                  # section ran on other simulation code
     python scripts/figures.py list                # the sections and what they run
 
 ``run`` executes each section's commands (``python -m studio ... --json``, each on an
@@ -12,13 +13,31 @@ commit, command lines, wall time). Pictures go where the documents show them.
 
 ``render`` fills every ``<!-- fig:NAME -->...<!-- /fig:NAME -->`` span in the documents
 with text made from those JSON files only, so no number is typed by hand; ``check``
-(run by the tests) fails when a span is stale, names a figure no section makes, or a
-document holds a placeholder.
+(run by the tests) fails when a span is stale, names a figure no section makes, a
+document holds a placeholder, or a section was measured on simulation code that differs
+from this checkout's.
+
+The simulation code is ``SIM_CODE``: the paths whose changes can move a simulated number
+(the scene, physics, fatigue and press rule in ``studio/sim/``; designs, tasks and geometry
+in ``studio/design/``; the simulated users, the planner and the RL motion agent, in
+``studio/users/`` less its training code; a trial's reduction to F_i in
+``studio/evaluate/trial.py`` and the prefix tree's shared simulation in
+``studio/evaluate/prefix_tree.py``; the shipped policy ``models/motion_policy.zip``). The
+optimizers, statistics, store, executors, command line and studio are not in it: they
+change what is searched or shown, not what a trial measures. ``run`` records in each
+``SECTION.json`` a content hash of those files (``meta.sim_code``: Python files hashed by
+their syntax tree without docstrings, so a comment, docstring or formatting change does
+not count; other files by their bytes), which ``check`` compares with this checkout's,
+with no git history needed. A JSON measured before the hash was recorded is compared
+through git (its commit's files against this checkout's), and fails with a line saying so
+where the commit is not in the clone or was dirty.
 """
 
 from __future__ import annotations
 
 import argparse
+import ast
+import hashlib
 import json
 import os
 import platform
@@ -62,6 +81,136 @@ def git_commit() -> str:
                             "studio", "scripts", "pyproject.toml", "models"], cwd=ROOT,
                            capture_output=True, text=True).stdout.strip()
     return r.stdout.strip() + ("+dirty" if dirty else "")
+
+
+# -- the simulation code a section was measured on ---------------------------------------
+
+#: The paths whose changes can move a simulated number (a folder: its Python files).
+SIM_CODE = ("studio/sim", "studio/design", "studio/users", "studio/evaluate/trial.py",
+            "studio/evaluate/prefix_tree.py", "models/motion_policy.zip")
+#: Inside those, code that no measured number runs: training the motion agent.
+SIM_CODE_EXCLUDED = ("studio/users/train_motion.py", "studio/users/bc.py")
+
+
+def _sim_file(rel: str) -> bool:
+    """Whether a repository path is simulation code (``SIM_CODE`` less its exclusions)."""
+    if rel in SIM_CODE_EXCLUDED or "__pycache__" in rel:
+        return False
+    return any(rel == spec or (rel.startswith(spec + "/") and rel.endswith(".py"))
+               for spec in SIM_CODE)
+
+
+def canonical_code(rel: str, data: bytes) -> bytes:
+    """What of a file counts: a Python file's syntax tree without its docstrings (comments
+    and layout never reach the tree), any other file's bytes."""
+    if not rel.endswith(".py"):
+        return data
+    try:
+        tree = ast.parse(data)
+    except SyntaxError:
+        return data
+    for node in ast.walk(tree):
+        body = getattr(node, "body", None)
+        if (isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef))
+                and body and isinstance(body[0], ast.Expr)
+                and isinstance(body[0].value, ast.Constant)
+                and isinstance(body[0].value.value, str)):
+            node.body = body[1:] or [ast.Pass()]
+    return ast.dump(tree, include_attributes=False).encode()
+
+
+def _digest(data: bytes) -> str:
+    return hashlib.sha256(data).hexdigest()[:16]
+
+
+def code_hashes(files: dict[str, bytes]) -> dict:
+    """{'paths', 'hash', 'files': {path: hash}} of the simulation files given as {path: bytes}."""
+    per = {rel: _digest(canonical_code(rel, files[rel])) for rel in sorted(files)}
+    whole = _digest("".join(f"{rel}\0{h}\n" for rel, h in per.items()).encode())
+    return {"paths": list(SIM_CODE), "excluded": list(SIM_CODE_EXCLUDED), "hash": whole,
+            "files": per}
+
+
+def sim_code(root: Path = ROOT) -> dict:
+    """The simulation code of the checkout at ``root``, as it is on disk."""
+    files = {}
+    for spec in SIM_CODE:
+        path = root / spec
+        found = sorted(path.rglob("*.py")) if path.is_dir() else [path] if path.exists() else []
+        for f in found:
+            rel = f.relative_to(root).as_posix()
+            if _sim_file(rel):
+                files[rel] = f.read_bytes()
+    return code_hashes(files)
+
+
+_AT: dict[tuple[str, str], dict | None] = {}
+
+
+def sim_code_at(commit: str, root: Path = ROOT) -> dict | None:
+    """The simulation code of ``commit`` read from git, or None where the clone lacks it."""
+    key = (str(root), commit)
+    if key not in _AT:
+        _AT[key] = _sim_code_at(commit, root)
+    return _AT[key]
+
+
+def _sim_code_at(commit: str, root: Path) -> dict | None:
+    ls = subprocess.run(["git", "ls-tree", "-r", commit, "--", *SIM_CODE], cwd=root,
+                        capture_output=True, text=True)
+    if ls.returncode != 0:
+        return None
+    blobs = {}                                  # "<mode> blob <id>\t<path>"
+    for line in ls.stdout.splitlines():
+        info, rel = line.split("\t", 1)
+        if _sim_file(rel):
+            blobs[rel] = info.split()[2]
+    cat = subprocess.run(["git", "cat-file", "--batch"], cwd=root, capture_output=True,
+                         input="".join(f"{b}\n" for b in blobs.values()).encode(), check=True)
+    out, files, at = cat.stdout, {}, 0
+    for rel in blobs:                           # "<id> blob <size>\n<bytes>\n", in order
+        end = out.index(b"\n", at)
+        size = int(out[at:end].split()[2])
+        files[rel] = out[end + 1:end + 1 + size]
+        at = end + 1 + size + 1
+    return code_hashes(files)
+
+
+def _changed(then: dict, now: dict) -> str:
+    a, b = then["files"], now["files"]
+    names = sorted(k for k in a.keys() | b.keys() if a.get(k) != b.get(k))
+    shown = ", ".join(names[:4]) + (f" and {len(names) - 4} more" if len(names) > 4 else "")
+    return shown or "the list of simulation paths"
+
+
+def stale_sections(root: Path = ROOT, data: Path | None = None) -> list[str]:
+    """One line per section measured on simulation code other than the checkout's."""
+    data = data or root / "docs" / "figures"
+    now = sim_code(root)
+    out = []
+    for path in sorted(data.glob("*.json")):
+        name = path.stem
+        if name not in SECTIONS:
+            continue
+        meta = json.loads(path.read_text()).get("meta", {})
+        rerun = f"rerun `python scripts/figures.py run {name}`"
+        commit = str(meta.get("commit", ""))
+        then = meta.get("sim_code")
+        if then is None:                    # measured before the hash was recorded
+            if commit.endswith("+dirty"):
+                out.append(f"{name}: measured on uncommitted changes to commit {commit[:-6]} "
+                           f"before figures.py recorded the simulation code's hash, so what "
+                           f"it ran is unknown; {rerun}")
+                continue
+            then = sim_code_at(commit, root) if commit else None
+            if then is None:
+                out.append(f"{name}: records no simulation-code hash and its commit "
+                           f"{commit or '(none)'} is not in this clone's history; {rerun}")
+                continue
+        if then["hash"] != now["hash"] or then.get("paths") != now["paths"]:
+            out.append(f"{name}: measured at commit {commit} on other simulation code "
+                       f"(changed since: {_changed(then, now)}); {rerun}")
+    return out
 
 
 class Runner:
@@ -154,11 +303,15 @@ def run_sections(names: list[str]) -> None:
         t0 = time.perf_counter()
         started = datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
         commit = git_commit()                   # the code as the run starts
+        code = sim_code()
         try:
             data = s.run(runner)
         finally:
             runner.close()
-        meta = {"section": name, "started": started, "commit": commit,
+        if sim_code() != code:
+            raise SystemExit(f"figures: the simulation code changed while {name} ran; "
+                             "run it again on code that stays put")
+        meta = {"section": name, "started": started, "commit": commit, "sim_code": code,
                 "machine": machine(), "load_before": [round(x, 2) for x in load0],
                 "load_after": [round(x, 2) for x in os.getloadavg()],
                 "wall_s": round(time.perf_counter() - t0, 1), "commands": runner.commands}
@@ -252,6 +405,8 @@ def main(argv: list[str] | None = None) -> int:
         problems = render(write=True)
     else:
         problems = render(write=args.cmd == "render")
+    if args.cmd == "check":
+        problems += stale_sections()
     for line in problems:
         print(line, file=sys.stderr)
     return 1 if problems else 0
