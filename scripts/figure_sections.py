@@ -318,7 +318,14 @@ def render_cluster(d: dict) -> dict[str, str]:
                  f"{x['repeats']} alternating runs each: local processes "
                  f"{x['local_wall_s']:.1f} s, Ray {x['ray_wall_s']:.1f} s, ratio "
                  f"{x['ratio']:.2f}; {same}")
-    return {"inputs": inputs, "projection": projection, "ratio": ratio}
+    start, press = m["warmup_s"], cm["s_per_trial"]      # a cost-map trial is one press
+    return {"inputs": inputs, "projection": projection, "ratio": ratio,
+            "panel_layouts": f"{m['layouts']:,}",
+            "chunk": (f"{ex['layouts_per_chunk']:.1f} layouts of the 4 x 8 panel per chunk in "
+                      "the sample measured below"),
+            "break_even": (f"two workers took {start:.1f} s to start and build their scenes, "
+                           f"a one-press cost-map trial {press * 1e3:.0f} ms on one CPU: about "
+                           f"{start / press:,.0f} presses of work pay for the start")}
 
 
 register(Section("cluster", "executor costs measured here, projected to 8-512 CPUs; "
@@ -431,7 +438,8 @@ def render_design_gaps(d: dict) -> dict[str, str]:
     ex = runs["exhaustive"]
     return {"table": "\n".join(rows),
             "exhaustive": (f"{ex['feasible_layouts']:,} feasible layouts, {ex['wall_s'] / 60:.1f} "
-                           "min on both cores")}
+                           "min on both cores"),
+            "layouts": f"{ex['feasible_layouts']:,} layouts"}
 
 
 register(Section("design_gaps", "every optimizer on docs/designs/settings-panel-edges.toml "

@@ -47,11 +47,13 @@ from studio.sim.scene import Scene
 from studio.sim.simulate import Controller
 
 #: Presses (button presses of all trials) below which starting local workers costs more
-#: than it saves: about 3 s to spawn two workers and build their scene and planner,
-#: measured here, against about 20 ms per press of the planner.
+#: than it saves: the start-up of two workers (their scene and planner) over the cost of
+#: one press, both measured by ``scripts/figures.py run cluster`` (docs/cluster.md shows
+#: the break-even; it came out below this value, which was set from an earlier, slower
+#: measurement and has not been tuned since).
 LOCAL_MIN_PRESSES = 150
 #: Presses per trial seed in one exhaustive-search chunk: 16 layouts of three buttons.
-CHUNK_PRESSES = 48
+CHUNK_PRESSES = 16 * 3
 #: TrialResults kept before they are written to the store in one transaction.
 WRITE_EVERY = 256
 
