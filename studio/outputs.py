@@ -18,13 +18,21 @@ def _read_only(path: Path) -> bool:
     return not os.access(path, os.W_OK) or not mode & (stat.S_IWUSR | stat.S_IWGRP | stat.S_IWOTH)
 
 
+#: Suffixes a kind of file may also carry: an HTML file is .html or .htm.
+SAME_KIND = {".html": (".html", ".htm")}
+
+
 def output_problem(text: str, suffix: str | None = None) -> str | None:
-    """Why ``text`` cannot be written as an output file (None when it can)."""
+    """Why ``text`` cannot be written as an output file (None when it can). ``suffix``: the
+    file's kind (``.html`` also accepts ``.htm``, ``SAME_KIND``)."""
     if not text:
         return "an empty path; expected a file name"
     p = Path(text)
-    if suffix is not None and p.suffix.lower() != suffix:
-        return f"{text!r} does not end in {suffix}; expected a {suffix[1:].upper()} file name"
+    if suffix is not None and p.suffix.lower() not in SAME_KIND.get(suffix, (suffix,)):
+        kind = suffix[1:].upper()
+        article = "an" if kind[0] in "AEFHILMNORSX" else "a"
+        also = " or ".join(SAME_KIND.get(suffix, (suffix,)))
+        return f"{text!r} does not end in {also}; expected {article} {kind} file name"
     parent = p.parent
     if p.is_dir():
         return f"{text!r} is a directory; expected a file name"

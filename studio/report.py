@@ -67,6 +67,7 @@ from studio.evaluate.population import (
 )
 from studio.evaluate.store import Store
 from studio.glossary import figure_note, measure_words, success_note
+from studio.outputs import SAME_KIND
 from studio.provenance import git_commit, machine, versions
 
 SECTIONS = ("summary", "layouts", "comparison", "boxplots", "costmap", "design", "people",
@@ -159,8 +160,9 @@ class Report:
 def check_out_path(path: str) -> Path:
     """The output path, or ReportError (checked before any simulation)."""
     p = Path(path)
-    if p.suffix.lower() not in (".html", ".htm"):
-        raise ReportError(f"--out {path!r} does not end in .html; expected an HTML file name")
+    if p.suffix.lower() not in SAME_KIND[".html"]:
+        raise ReportError(f"--out {path!r} does not end in .html or .htm; expected an HTML file "
+                          "name")
     parent = p.parent if str(p.parent) else Path(".")
     if p.is_dir():
         raise ReportError(f"--out {path!r} is a folder; expected a file name such as report.html")
