@@ -657,7 +657,7 @@ def run_optimize_five(r: Runner) -> dict:
     runs = {}
     for m in FIVE_METHODS:
         budget = () if m == "static" else ("--budget", "265")
-        runs[m] = r.studio("optimize", "--method", m, "--buttons", "5", "--trials", "3", *budget)
+        runs[m] = r.studio("optimize", "--method", m, "--task", "five", "--trials", "3", *budget)
     best = min(x["best_effort"] for x in runs.values())
     _plot(r, {m: runs[m] for m in FIVE_METHODS if m != "static"},
           "static/optimizer_curves_five.png", optimum=best)

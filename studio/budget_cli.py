@@ -29,6 +29,7 @@ def _common(p: argparse.ArgumentParser, trials: int) -> None:
 
     p.add_argument("--design", default=None,
                    help="design file (.toml/.json) or built-in name (default: method-three)")
+    cliargs.task_argument(p)
     p.add_argument("--fatigue", default=None, choices=FATIGUE_MODELS, help=FATIGUE_HELP)
     cliargs.placement_argument(p)
     p.add_argument("--user", default="planner", help="planner | rl")
@@ -98,7 +99,8 @@ def _design(args):
     """The --design (default: the method's three-button design)."""
     from studio.design.design import resolve_design
 
-    return resolve_design(args.design, fatigue=getattr(args, "fatigue", None),
+    return resolve_design(args.design, getattr(args, "task", None),
+                          fatigue=getattr(args, "fatigue", None),
                           placement=getattr(args, "placement", None))
 
 

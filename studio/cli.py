@@ -75,7 +75,7 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--layout", required=True, help="comma-separated cells in button order, e.g. "
                    "8,9,10, or the name of a layout saved on the design")
     e.add_argument("--user", default="planner", help="planner | rl")
-    e.add_argument("--task", default=None, help="three | five (the method's designs; default three)")
+    cliargs.task_argument(e)
     _design_arg(e)
     e.add_argument("--trials", type=cliargs.trials, default=3, help=trials_help)
     e.add_argument("--seed", type=cliargs.seed, default=0, help=seed_help)
@@ -89,9 +89,7 @@ def build_parser() -> argparse.ArgumentParser:
     o.add_argument("--method", required=True,
                    help=" | ".join(METHODS + EXTRA_METHODS + FRONT_ONLY_METHODS)
                    + " (nsga2: with --objectives only)")
-    o.add_argument("--buttons", type=cliargs.int_choice(3, 5), default=None,
-                   help="3 | 5: the method's three- or five-button design (default 3; "
-                        "not with --design)")
+    cliargs.task_and_buttons_arguments(o)
     _design_arg(o, "a design file (.toml/.json) or built-in name: every method proposes only "
                    "layouts its constraints allow; default: the method's three-button design")
     o.add_argument("--user", default="planner", help="planner | rl")
@@ -130,7 +128,7 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--layout", action="append", required=True,
                    help="cells (8,9,10) or a saved layout's name; repeat for each layout")
     c.add_argument("--user", default="planner")
-    c.add_argument("--task", default=None, help="three | five (the method's designs; default three)")
+    cliargs.task_argument(c)
     _design_arg(c)
     c.add_argument("--trials", type=cliargs.trials, default=30, help=trials_help)
     c.add_argument("--seed", type=cliargs.seed, default=0, help=seed_help)
@@ -143,6 +141,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     m = _sub(sub, "costmap", "effort of one press from rest in each cell of the grid")
     m.add_argument("--user", default="planner")
+    cliargs.task_argument(m)
     _design_arg(m)
     m.add_argument("--button", default=None,
                    help="the design's button whose size is pressed (default: the most pressed)")
@@ -179,7 +178,7 @@ def build_parser() -> argparse.ArgumentParser:
                    "the name of a layout saved on the design")
     _design_arg(x, fatigue=False)
     cliargs.placement_argument(x)
-    x.add_argument("--task", default=None, help="three | five (the method's designs; default three)")
+    cliargs.task_argument(x)
     x.add_argument("--name", default="layout", help="the layout's name in the file")
     x.add_argument("--out", type=_export_path, required=True, metavar="FILE",
                    help="panel.glb (glTF 2.0 binary) or layout.json (the Sessions tab's JSON)")

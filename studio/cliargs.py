@@ -110,6 +110,37 @@ def objective_argument(parser: argparse.ArgumentParser) -> None:
                         "mean F); one person: both are that person's F")
 
 
+#: --task: the one spelling of the method's two built-in designs on every command.
+TASK_HELP = ("three | five: the method's three- or five-button design (the built-in "
+             "method-three, method-five; default three; not with --design)")
+#: optimize's older spelling, still accepted.
+BUTTONS_TO_TASK = {3: "three", 5: "five"}
+
+
+def task_argument(parser: argparse.ArgumentParser) -> None:
+    """Add --task three|five (the method's built-in designs) to a command."""
+    parser.add_argument("--task", default=None, metavar="three|five", help=TASK_HELP)
+
+
+def task_and_buttons_arguments(parser: argparse.ArgumentParser) -> None:
+    """--task three|five, and the deprecated --buttons 3|5 that means the same, for a
+    command (optimize) that reads ``args.buttons``: either one sets it."""
+
+    def task_buttons(text: str) -> int:
+        for buttons, task in BUTTONS_TO_TASK.items():
+            if text == task:
+                return buttons
+        raise argparse.ArgumentTypeError(
+            f"unknown task {text!r}; expected three or five (or --design FILE)")
+
+    task_buttons.__name__ = "task"
+    g = parser.add_mutually_exclusive_group()
+    g.add_argument("--task", dest="buttons", type=task_buttons, default=None,
+                   metavar="three|five", help=TASK_HELP)
+    g.add_argument("--buttons", type=int_choice(*BUTTONS_TO_TASK), default=None,
+                   metavar="3|5", help="deprecated, the same as --task three|five")
+
+
 def float_range(lo: float, hi: float, unit: str = ""):
     """An argparse type: a finite number in (``lo``, ``hi``]."""
 

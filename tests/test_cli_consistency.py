@@ -5,6 +5,7 @@ scores them (optimize's older ``--buttons 3|5`` still accepted, marked deprecate
 
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 import sys
@@ -49,3 +50,32 @@ def test_check_thresholds_refuse_nan_and_inf_in_one_line(tmp_path, flag, value):
     assert r.returncode == 2, r.stderr
     (line,) = r.stderr.strip().splitlines()
     assert line.startswith("studio check: error: ") and value in line and "Traceback" not in line
+
+
+@pytest.mark.parametrize("command", ["evaluate", "costmap", "optimize", "compare", "check",
+                                     "report", "export"])
+def test_every_command_that_scores_a_built_in_design_takes_task(tmp_path, command):
+    r = studio(command, "--help", tmp_path=tmp_path, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert "--task three|five" in r.stdout
+    if command == "optimize":
+        assert "deprecated, the same as --task three|five" in " ".join(r.stdout.split())
+
+
+def test_optimize_task_five_is_the_old_buttons_5_and_not_both(tmp_path):
+    runs = [studio("optimize", "--method", "static", *flag, "--json", tmp_path=tmp_path)
+            for flag in (("--task", "five"), ("--buttons", "5"))]
+    assert all(r.returncode == 0 for r in runs), [r.stderr for r in runs]
+    a, b = (json.loads(r.stdout) for r in runs)
+    assert a["design"]["name"] == b["design"]["name"] == "method-five"
+    assert a["best_layout"] == b["best_layout"]
+    r = studio("optimize", "--method", "static", "--task", "five", "--buttons", "5",
+               tmp_path=tmp_path)
+    assert r.returncode == 2 and "not allowed with" in r.stderr
+
+
+def test_check_takes_task(tmp_path):
+    r = studio("check", "--layout", "8,9,10,11,12", "--task", "five", "--max-effort", "1000",
+               "--trials", "1", "--json", tmp_path=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert json.loads(r.stdout)["design"]["name"] == "method-five"
