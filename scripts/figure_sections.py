@@ -1123,3 +1123,73 @@ def render_tradeoffs(d: dict) -> dict[str, str]:
 register(Section("tradeoffs", "optimize --objectives on method-three: the exhaustive Pareto "
                  "fronts and NSGA-II's hypervolume over three seeds", run_tradeoffs,
                  render_tradeoffs))
+
+
+# -- the pictures no other section draws: the studio's screenshots, the report's, the ---------
+# -- learning curve (issue 20 item 8) -----------------------------------------------------------
+
+SCREENSHOTS = ROOT / "static" / "screenshots"
+
+
+def _pictures(folder, keep) -> dict:
+    """{file: {bytes, sha256}} of the PNGs in ``folder`` that ``keep(name)`` accepts."""
+    import hashlib
+
+    return {p.name: {"bytes": p.stat().st_size,
+                     "sha256": hashlib.sha256(p.read_bytes()).hexdigest()[:16]}
+            for p in sorted(folder.glob("*.png")) if keep(p.name)}
+
+
+def run_screenshots(r: Runner) -> dict:
+    # The studio's walkthrough in Debian's chromium (studio/app/screenshots.py), all of it.
+    r.studio(module="studio.app.screenshots", as_json=False)
+    return {"files": _pictures(SCREENSHOTS, lambda n: not n.startswith("report")),
+            "folder": "static/screenshots"}
+
+
+def _files_text(d: dict) -> str:
+    return ", ".join(f"{d['folder']}/{name}" for name in d["files"])
+
+
+register(Section("screenshots", "python -m studio.app.screenshots: the studio's README "
+                 "screenshots in headless chromium (static/screenshots/; minutes)",
+                 run_screenshots, lambda d: {"files": _files_text(d)}))
+
+
+def run_report_screenshot(r: Runner) -> dict:
+    r.studio(module="studio.report_screenshot", as_json=False)
+    return {"files": _pictures(SCREENSHOTS, lambda n: n.startswith("report")),
+            "folder": "static/screenshots"}
+
+
+register(Section("report_screenshot", "python -m studio.report_screenshot: a report of three "
+                 "layouts in headless chromium (static/screenshots/report*.png)",
+                 run_report_screenshot, lambda d: {"files": _files_text(d)}))
+
+
+LEARNING_CURVE_SNIPPET = """
+import csv, json
+from pathlib import Path
+from studio.users.train_motion import learning_curve_png
+csv_path, png = Path("models/learning_curve.csv"), Path("models/learning_curve.png")
+learning_curve_png(csv_path, png)
+rows = list(csv.DictReader(csv_path.open()))
+print(json.dumps({"rows": len(rows), "phases": sorted({r["phase"] for r in rows}),
+                  "last_steps": int(rows[-1]["steps"]), "png": str(png)}))
+"""
+
+
+def run_learning_curve(r: Runner) -> dict:
+    # Drawn from the training run's own record, models/learning_curve.csv (train-motion
+    # writes it as it trains, an hour on two cores; this section does not train again).
+    return r.python(LEARNING_CURVE_SNIPPET)
+
+
+def render_learning_curve(d: dict) -> dict[str, str]:
+    return {"summary": (f"drawn from the {d['rows']} rows of models/learning_curve.csv "
+                        f"(phases {', '.join(d['phases'])}, up to step {d['last_steps']:,})")}
+
+
+register(Section("learning_curve", "models/learning_curve.png redrawn from the training run's "
+                 "models/learning_curve.csv (no training)", run_learning_curve,
+                 render_learning_curve))
