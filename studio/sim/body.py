@@ -24,8 +24,8 @@ A body is a ``BodySpec(arm, scale, strength, muscle_strength)``. ``arm_spec(body
   normalized force-length-velocity curves.
 - Muscle length ranges: myo-sim ships fixed ``lengthrange`` values that MuJoCo's own
   length-range computation does not reproduce (with its default options it does not
-  converge on this arm; with loosened tolerances it takes ~11 s and moves the ranges by
-  up to 77 % on the unscaled arm). A scaled arm gets them recomputed from its own
+  converge on this arm; with loosened tolerances it takes seconds and moves some ranges a
+  long way on the unscaled arm, a one-off look that no figures section repeats). A scaled arm gets them recomputed from its own
   geometry: each muscle's length in the scaled arm is fitted, over ``LR_POSTURES`` seeded
   postures of the 7 free joints within their ranges, as an affine function of its length
   in the unscaled arm (``a * l + b``), and the shipped range is mapped through that

@@ -13,7 +13,8 @@ so 1e8 steps would take two days. What this module does instead, and why:
    (DAgger), but here one such round made the policy worse (see ``BC_SPLIT``), so
    the default is one round of plain behaviour cloning: the policy's tanh mean is
    fit to the planner's labels by least squares (30 epochs of Adam). Cost: the
-   planner's ~0.5 ms per step on top of physics.
+   planner's work per step on top of physics (``python -m studio bench`` measures it,
+   ``planner_overhead_ratio``).
 2. **PPO fine-tuning** of that policy on the method's reward (+5 per press,
    exp(-d) - 1, -0.01 C_eff). Changes from appendix A.2, each for the CPU budget:
    one env in a DummyVecEnv on one thread instead of 10 workers; n_steps 4000 and
