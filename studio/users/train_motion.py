@@ -3,8 +3,9 @@
 ``python -m studio train-motion [--steps N] [--bc-steps M] [--resume] [--seed S] [--out DIR]``
 
 The method (appendix A.2) trained PPO for 1e8 steps with 10 workers on a GPU. On
-one CPU core this setup runs at about 500 control steps/s (``rl_training_throughput``),
-so 1e8 steps would take two days. What this module does instead, and why:
+one CPU core this setup runs a few hundred control steps per second (``python -m studio
+bench`` measures it, ``rl_training_steps_per_s``; the README's Speed table shows it), so
+1e8 steps would take days. What this module does instead, and why:
 
 1. **Warm start by behaviour cloning** (``studio.users.bc``): the planner user (IK,
    minimum-jerk path, inverse dynamics, static optimization; no training) labels
