@@ -98,3 +98,16 @@ def test_the_hash_read_from_git_is_the_hash_on_disk():
     if dirty.returncode != 0 or dirty.stdout.strip():
         pytest.skip("no git history here, or uncommitted simulation code")
     assert figures.sim_code_at("HEAD") == figures.sim_code()
+
+
+def test_run_records_the_simulation_code_it_measured(tmp_path, monkeypatch):
+    monkeypatch.setattr(figures, "DATA", tmp_path)
+    monkeypatch.setitem(figures.SECTIONS, "demo", figures.Section(
+        "demo", "a section that runs nothing", lambda r: {"value": 1}, lambda d: {}))
+    figures.run_sections(["demo"])
+    meta = json.loads((tmp_path / "demo.json").read_text())["meta"]
+    assert meta["sim_code"] == figures.sim_code()
+    assert set(meta["sim_code"]["files"]) >= {"studio/sim/fatigue.py", "studio/users/planner.py",
+                                              "studio/evaluate/trial.py",
+                                              "models/motion_policy.zip"}
+    assert "studio/users/train_motion.py" not in meta["sim_code"]["files"]
