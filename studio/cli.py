@@ -360,7 +360,7 @@ def _effort_label(model: str) -> str:
 def _population_lines(pop, objective: str, model: str = "3cc-r") -> list[str]:
     """One line per person (mean F, or the measure ``model`` names, SD, success) and the
     population figures."""
-    from studio.evaluate.evaluation import endurance_lines
+    from studio.evaluate.endurance_words import endurance_lines
 
     w = pop.worst
     f = "F" if model in ("3cc-r", "ce") else model.replace("-", " ")
@@ -378,7 +378,8 @@ def _population_lines(pop, objective: str, model: str = "3cc-r") -> list[str]:
 
 def cmd_evaluate(args):
     from studio.evaluate.comfort import add_measures, button_line, measure_lines
-    from studio.evaluate.evaluation import check_request, endurance_lines, get_user, person_scene
+    from studio.evaluate.endurance_words import endurance_lines
+    from studio.evaluate.evaluation import check_request, get_user, person_scene
     from studio.evaluate.population import distinct_bodies, evaluate_population
     from studio.evaluate.saved import saved_cells
     from studio.progress import Progress

@@ -45,12 +45,12 @@ from studio.evaluate.compare import (
     check_layouts,
     compare_layouts,
 )
+from studio.evaluate.endurance_words import endurance_lines
 from studio.evaluate.evaluation import (
     CellCost,
     Evaluation,
     check_trials,
     costmap_task,
-    endurance_lines,
     get_user,
     person_scene,
 )

@@ -637,7 +637,7 @@ def test_a_long_tasks_replay_shows_its_endurance_and_plays_as_a_time_lapse(brows
     gave out and how much strength is left, beside the strength-left plot; 60x plays it."""
     from apphelpers import short_long_design
 
-    from studio.app.endurance import endurance_phrase
+    from studio.evaluate.endurance_words import endurance_phrase
 
     app = fresh
     design = short_long_design(0.5)

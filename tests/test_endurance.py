@@ -151,7 +151,8 @@ def test_evaluate_reports_endurance_with_units_and_direction(tmp_path):
                                        "weakest_muscle"}
     assert e["endurance_s"] is None or e["endurance_s"] > 0
     text = subprocess.run(base, capture_output=True, text=True, timeout=300).stdout
-    assert "endurance:" in text and "strength left" in text and "higher is better" in text
+    assert "endurance (min, higher is better):" in text
+    assert "strength left at the end (% of maximum, higher is better):" in text
     bad = subprocess.run(base + ["--fatigue", "tired"], capture_output=True, text=True,
                          timeout=120)
     assert bad.returncode == 2 and "tired" in bad.stderr
@@ -266,6 +267,6 @@ def test_the_report_says_how_long_the_arm_lasts(tmp_path):
              "--trials", "1", "--costmap-trials", "1", "--out", str(out))
     assert r.returncode == 0, r.stderr
     html = out.read_text()
-    assert html.count("endurance: more than the 0.3-minute task (higher is better)") >= 2
+    assert html.count("endurance (min, higher is better): more than the 0.3-minute task") >= 2
     assert "strength left at the end (% of maximum, higher is better)" in html
 

@@ -17,9 +17,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from studio.app.endurance import REGIONS, STRENGTH_UNIT, minutes_text
 from studio.app.replay import Replay, bin_size, binned
+from studio.evaluate.endurance_words import STRENGTH_UNIT, minutes_text
 from studio.glossary import muscle_label
+from studio.sim.fatigue_sets import REGIONS
 from studio.sim.scene import MUSCLES
 
 #: Passed to viser's ``add_plotly(config=...)``: a slim toolbar without the logo.

@@ -18,14 +18,14 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from studio.app.designform import number
-from studio.app.endurance import (
+from studio.app.endurance import F_UNIT
+from studio.design.design import Design, DesignError, Person, design_from_data
+from studio.evaluate.endurance_words import (
     ENDURANCE_UNIT,
-    F_UNIT,
     STRENGTH_UNIT,
     endurance_phrase,
     strength_phrase,
 )
-from studio.design.design import Design, DesignError, Person, design_from_data
 from studio.evaluate.population import Population
 from studio.glossary import COMPARABLE, DIRECTION
 from studio.sim.scene import person_scale

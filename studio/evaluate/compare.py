@@ -25,11 +25,11 @@ from studio.design.measures import HIGHER_IS_BETTER
 from studio.design.task import Task, get_task
 from studio.errors import StudioError
 from studio.evaluate.cached import default_store
+from studio.evaluate.endurance_words import endurance_lines
 from studio.evaluate.evaluation import (
     Evaluation,
     check_request,
     check_trials,
-    endurance_lines,
     get_user,
     person_scene,
 )

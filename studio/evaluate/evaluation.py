@@ -162,28 +162,6 @@ def summarize_endurance(task: Task, results: list[TrialResult]) -> dict | None:
             "presses": float(np.mean([sum(r.pressed) for r in results])), "course": course}
 
 
-def endurance_lines(e: dict | None, indent: str = "") -> list[str]:
-    """What a long task did to the arm, in words: endurance and strength left (with their
-    units and which way is better)."""
-    if e is None:
-        return []
-    minutes = e["minutes"]
-    task = f"the {minutes:g}-minute task" if minutes else "the trial"
-    n, gave = len(e["per_trial"]), len(e["per_trial"]) - e["lasted"]
-    if e["endurance_s"] is None:
-        first = (f"{indent}endurance: more than {task} (higher is better)"
-                 + (f"; the arm gave out in {gave} of {n} trials" if gave else ""))
-    else:
-        first = (f"{indent}endurance: the arm gave out after {e['endurance_s'] / 60:.1f} min "
-                 f"({e['endurance_s']:.0f} s, median over trials; higher is better) of {task}"
-                 + (f"; gave out: {', '.join(e['gave_out'][:4])}" if e["gave_out"] else ""))
-    s = e["strength_left"]
-    return [first, f"{indent}strength left at the end (% of maximum, higher is better): "
-            f"shoulder {s['shoulder']:.0%}, elbow {s['elbow']:.0%}, wrist {s['wrist']:.0%}; "
-            f"weakest muscle {s['weakest_muscle']} {s['weakest']:.0%}"
-            + (f" ({e['fatigue']} fatigue model)" if e.get("fatigue") else "")]
-
-
 def summarize_trials(layout: Layout, task: Task, results: list[TrialResult], seed: int,
                      effort_model: str, wall_s: float, design: dict | None = None,
                      names: tuple[str, ...] = ()) -> Evaluation:
