@@ -403,7 +403,7 @@ def _design_file(name: str):
 def _tree_rate(layouts: list[tuple[int, ...]], task, n: int = 120) -> tuple[float, int]:
     """Layouts/s of the prefix tree on one core over (at most ``n`` of) the layouts whose
     first press (trial seed 0) is the first layout's: one worker's share of an exhaustive
-    search (``evaluate_tree_parallel`` splits by first press)."""
+    search."""
     from studio.evaluate.prefix_tree import evaluate_tree
     from studio.sim.simulate import path_of
 

@@ -74,21 +74,13 @@ results = [pool.apply_async(time.sleep, (600,)) for _ in range(2)]
 results[0].get()
 """
 
-TREE_PARALLEL = """
-from studio.evaluate.prefix_tree import all_three_button_layouts, evaluate_tree_parallel
-evaluate_tree_parallel(all_three_button_layouts(), workers=2)
-"""
-
-
-@pytest.mark.parametrize("script,busy", [(POOL_SLEEPS, 0.0), (TREE_PARALLEL, 3.0)],
-                         ids=["spawn_pool", "prefix_tree"])
-def test_pool_workers_exit_after_kill_9_of_their_parent(script, busy, tmp_path):
-    """Each prefix-tree worker's task (one first button: 272 layouts) runs for about
-    20 s of CPU: without the watchdog it would finish it, orphaned."""
-    proc = subprocess.Popen([sys.executable, "-c", script], env=_env(tmp_path),
+def test_pool_workers_exit_after_kill_9_of_their_parent(tmp_path):
+    """Workers of ``spawn_pool`` sleeping in a task; the prefix tree's workers (the local
+    executor's) are killed under a running search in the next test."""
+    proc = subprocess.Popen([sys.executable, "-c", POOL_SLEEPS], env=_env(tmp_path),
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
-        _kill_parent_and_check(proc, 2, busy)
+        _kill_parent_and_check(proc, 2)
     finally:
         if proc.poll() is None:
             proc.kill()

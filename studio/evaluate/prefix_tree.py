@@ -12,22 +12,17 @@ after a rest, up to the next one) is shared by every layout that puts its button
 in the same cells, whatever came before: a prefix is keyed within its block
 (``simulate.blocks_of``). The physics is simulated once per key; 3CC-r, which
 carries fatigue over the whole trial, then runs over each layout's activations,
-many layouts per call (``fatigue.step`` broadcasts over them).
+many layouts per call (``simulate.with_fatigue``, as for one rollout).
 """
 
 from __future__ import annotations
 
-import os
-from collections import Counter, defaultdict
-from dataclasses import replace
+from collections import Counter
 from typing import Callable, Iterable
-
-import numpy as np
 
 from studio.design.geometry import Layout
 from studio.design.task import CONTROL_DT, get_task
 from studio.evaluate.trial import TrialResult, segment_efforts, trial_from_segments, trial_of
-from studio.lifetime import spawn_pool
 from studio.sim import fatigue
 from studio.sim.scene import Scene, scene_for
 from studio.sim.simulate import (
@@ -40,6 +35,7 @@ from studio.sim.simulate import (
     path_of,
     run_rollout,
     run_segment,
+    with_fatigue,
 )
 from studio.users import get_user
 
@@ -49,24 +45,10 @@ FATIGUE_BATCH = 64
 
 def _with_efforts(batch: list[tuple[tuple[int, ...], list[Segment]]],
                   state0: fatigue.FatigueState, dt: float) -> list[list]:
-    """3CC-r over each layout's segments, all layouts in one run: per layout, the
-    (button, segment_efforts, pressed, steps) of each segment."""
-    lengths = [sum(s.steps for s in segs) for _, segs in batch]
-    n_mus = state0.MA.shape[-1]
-    TL = np.zeros((max(lengths), len(batch), n_mus))
-    for i, (_, segs) in enumerate(batch):
-        TL[:lengths[i], i] = np.concatenate([s.activation for s in segs])
-    start = fatigue.FatigueState(*(np.repeat(x[None], len(batch), axis=0) for x in state0))
-    c_eff = np.ascontiguousarray(fatigue.run(TL, dt, start).c_eff.T)     # (layouts, steps)
-    out = []
-    for i, (_, segs) in enumerate(batch):
-        rows, k = [], 0
-        for seg in segs:
-            full = replace(seg, c_eff=c_eff[i, k:k + seg.steps])
-            rows.append((seg.button, segment_efforts(full, dt), seg.pressed, seg.steps))
-            k += seg.steps
-        out.append(rows)
-    return out
+    """3CC-r over each layout's segments, all layouts in one run (``with_fatigue``): per
+    layout, the (button, segment_efforts, pressed, steps) of each segment."""
+    return [[(s.button, segment_efforts(s, dt), s.pressed, s.steps) for s in segs]
+            for segs in with_fatigue([segs for _, segs in batch], state0)]
 
 
 def evaluate_tree(layouts: Iterable[tuple[int, ...]], task="three", user: str = "planner",
@@ -149,40 +131,6 @@ def evaluate_tree(layouts: Iterable[tuple[int, ...]], task="three", user: str = 
             flush()
     if pending:
         flush()
-    return out
-
-
-def _worker(args):
-    layouts, task, user, seed = args
-    return evaluate_tree(layouts, task, user, seed)
-
-
-def evaluate_tree_parallel(layouts: Iterable[tuple[int, ...]], task: str = "three",
-                           user: str = "planner", seed: int = 0, workers: int | None = None,
-                           progress: Callable[[int, int], None] | None = None,
-                           cancel=None) -> dict[tuple[int, ...], TrialResult]:
-    """``evaluate_tree`` split by first button over worker processes (default: all cores).
-
-    The workers end with this process, however it ends (``studio.lifetime``).
-    """
-    layouts = [tuple(lay) for lay in layouts]
-    plan = get_task(task).plan(seed)
-    groups: dict[int, list] = defaultdict(list)
-    for lay in layouts:
-        groups[path_of(lay, plan)[0]].append(lay)
-    workers = workers or os.cpu_count() or 1
-    if workers <= 1 or len(groups) <= 1:
-        return evaluate_tree(layouts, task, user, seed, progress, cancel)
-    out: dict[tuple[int, ...], TrialResult] = {}
-    jobs = [(g, task, user, seed) for g in groups.values()]
-    with spawn_pool(workers) as pool:      # workers die with this process, leave Ctrl+C to it
-        for res in pool.imap_unordered(_worker, jobs):
-            out.update(res)
-            if progress is not None:
-                progress(len(out), len(layouts))
-            if cancel is not None and cancel.is_set():
-                pool.terminate()
-                break
     return out
 
 

@@ -28,7 +28,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, MutableMapping
 from dataclasses import dataclass, field, replace
-from typing import Any, Protocol
+from typing import Any, Protocol, Sequence
 
 import mujoco
 import numpy as np
@@ -400,17 +400,28 @@ def run_segment(scene: Scene, controller: Controller, state: SimState, layout: L
                    None if mf is None else mf[:n].copy(), None if ma is None else ma[:n].copy())
 
 
-def with_fatigue(segments: list[Segment], state0: fatigue.FatigueState) -> list[Segment]:
-    """The segments of one trial with 3CC-r run over their activations from ``state0``
-    (new Segments with ``c_eff`` and ``MF``; the given ones are left as they are)."""
-    if not segments:
-        return []
-    trace = fatigue.run(np.concatenate([s.activation for s in segments]), CONTROL_DT, state0)
-    out, k = [], 0
-    for s in segments:
-        out.append(replace(s, c_eff=trace.c_eff[k:k + s.steps].copy(),
-                           MF=trace.MF[k:k + s.steps].copy(), MA=trace.MA[k:k + s.steps].copy()))
-        k += s.steps
+def with_fatigue(trials: Sequence[list[Segment]], state0: fatigue.FatigueState) -> list[list[Segment]]:
+    """Each trial's segments with 3CC-r run over their activations from ``state0``: new
+    Segments with ``c_eff``, ``MF`` and ``MA`` (the given ones are left as they are). All
+    trials go through one 3CC-r run (``fatigue.step`` broadcasts over them, a shorter
+    trial padded with zero load after its end); one trial is a batch of one."""
+    lengths = [sum(s.steps for s in segs) for segs in trials]
+    n_mus = state0.MA.shape[-1]
+    TL = np.zeros((max(lengths, default=0), len(trials), n_mus))
+    for i, segs in enumerate(trials):
+        if segs:
+            TL[:lengths[i], i] = np.concatenate([s.activation for s in segs])
+    start = fatigue.FatigueState(*(np.repeat(x[None], len(trials), axis=0) for x in state0))
+    trace = fatigue.run(TL, CONTROL_DT, start)
+    out = []
+    for i, segs in enumerate(trials):
+        rows, k = [], 0
+        for s in segs:
+            rows.append(replace(s, c_eff=trace.c_eff[k:k + s.steps, i].copy(),
+                                MF=trace.MF[k:k + s.steps, i].copy(),
+                                MA=trace.MA[k:k + s.steps, i].copy()))
+            k += s.steps
+        out.append(rows)
     return out
 
 
@@ -478,7 +489,7 @@ def run_rollout(scene: Scene, controller: Controller, layout: Layout, task: Task
         segments.extend(block)
         if not block[-1].pressed:
             break
-    rollout.segments = with_fatigue(segments, initial_fatigue(scene, home.state))
+    rollout.segments = with_fatigue([segments], initial_fatigue(scene, home.state))[0]
     return rollout
 
 
