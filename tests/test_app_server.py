@@ -233,9 +233,11 @@ def test_compare_job_runs_in_the_background(app):
     fig = app.tabs.compare.gui_box.figure
     boxes = [t for t in fig.data if t.type == "box"]
     assert len(boxes) == 2 and len(boxes[0].y) == 3 and all(b.boxmean for b in boxes)
-    # Readable: a y label, "lower is better", a legend for the median and the mean lines.
-    assert fig.layout.yaxis.title.text == "F per trial (sum of C_eff)"
-    assert "lower is better" in fig.layout.title.text
+    # Readable: a y label with the unit and "lower is better", a legend for the median and
+    # the mean lines; the report's figure (one box plot for both).
+    assert fig.layout.yaxis.title.text.startswith("F (3CC-r: sum of C_eff")
+    assert "lower is better" in fig.layout.yaxis.title.text
+    assert fig.layout.title.text.startswith("F per trial (3 paired trials, planner user)")
     assert [t.name for t in fig.data if t.showlegend is not False] == ["median", "mean"]
 
 

@@ -178,24 +178,6 @@ def strength_figure(replay: Replay, t: float):
     return fig
 
 
-def box_figure(names: list[str], per_trial: list[list[float]]):
-    """F per trial of each design: boxes (median: solid line, mean: dashed), every trial."""
-    import plotly.graph_objects as go
-
-    fig = go.Figure([go.Box(y=y, name=n, boxpoints="all", jitter=0.3, boxmean=True,
-                            showlegend=False) for n, y in zip(names, per_trial)])
-    for label, dash in (("median", "solid"), ("mean", "dash")):
-        fig.add_trace(go.Scatter(x=[None], y=[None], mode="lines", name=label,
-                                 line=dict(color="#444", dash=dash)))
-    fig.update_layout(
-        title=_title("F per trial: lower is better"), height=320,
-        margin=dict(l=60, r=10, t=TOOLBAR_PX + 44, b=30),
-        yaxis=dict(title=_axis_title(F_LABEL)),
-        legend=dict(orientation="h", x=1.0, xanchor="right", y=1.0, yanchor="bottom",
-                    font=dict(size=10)))   # between the title and the plot
-    return fig
-
-
 def empty_figure(text: str):
     """A placeholder with one line of text."""
     import plotly.graph_objects as go

@@ -1,8 +1,9 @@
-"""Plotly figures of evaluation results, shared by the report and (later) the studio.
+"""Plotly figures of evaluation results, shared by the report and the studio.
 
 - ``comparison_box_figure``: F per trial per layout, every trial drawn, from
   ``Comparison.to_json()`` (the payload the studio's compare jobs keep); with several
-  people, each layout's person x seed ``sample`` (what the tests pair).
+  people, each layout's person x seed ``sample`` (what the tests pair). The report's
+  box plots and the studio's Compare tab.
 - ``costmap_figure``: the cost map (one press from rest per cell) on the canvas grid,
   row 0 at the top, the user's left on the left, the mean F and success in each cell.
 
@@ -31,11 +32,13 @@ def _bare(fig, **layout):
 
 
 def comparison_box_figure(payload: dict, names: Sequence[str] | None = None,
-                          height: int = 320):
-    """Box plot of F per trial per layout, every trial drawn as a point beside its box.
+                          height: int = 320, top: int = 60):
+    """Box plot of F per trial per layout, every trial drawn as a point beside its box
+    (median: solid line, mean: dashed, as its legend says).
 
     payload: ``Comparison.to_json()`` (its ``layouts``, ``trials``, ``user``,
     ``effort_model`` and ``friedman``). names: labels in layout order (default: the cells).
+    top: the margin above the plot, pixels (the studio leaves room for its toolbar).
     """
     import plotly.graph_objects as go
 
@@ -43,20 +46,25 @@ def comparison_box_figure(payload: dict, names: Sequence[str] | None = None,
     names = list(names) if names else [",".join(map(str, x["layout"])) for x in layouts]
     blocks = all("sample" in x for x in layouts) and bool(layouts)   # several people
     fig = go.Figure([go.Box(y=x["sample"] if blocks else x["effort"]["per_trial"], name=n,
-                            boxpoints="all", jitter=0.3,
+                            boxpoints="all", jitter=0.3, showlegend=False,
                             pointpos=-1.6, boxmean=True, marker=dict(size=5),
                             hovertemplate="%{y:.3f}<extra>" + n + "</extra>")
                      for n, x in zip(names, layouts)])
+    for label, dash in (("median", "solid"), ("mean", "dash")):
+        fig.add_trace(go.Scatter(x=[None], y=[None], mode="lines", name=label,
+                                 line=dict(color="#444", dash=dash)))
     f = payload.get("friedman") or {}
     sub = (f"Friedman chi2({f.get('df')}) = {f['chi2']:.2f}, p {_p_eq(f.get('p'))}"
            if f.get("chi2") is not None else (f.get("note") or ""))
     title = (f"F per person x seed block ({len(layouts[0]['sample'])} paired blocks, "
              f"{payload.get('user')} user)" if blocks else
              f"F per trial ({payload.get('trials')} paired trials, {payload.get('user')} user)")
-    return _bare(fig, height=height, showlegend=False,
+    return _bare(fig, height=height,
                  title=dict(text=title + (f"<br><sub>{sub}</sub>" if sub else ""),
                             font=dict(size=13)),
-                 margin=dict(l=55, r=15, t=60, b=45),
+                 legend=dict(orientation="h", x=1.0, xanchor="right", y=1.0, yanchor="bottom",
+                             font=dict(size=10)),
+                 margin=dict(l=55, r=15, t=top, b=45),
                  xaxis=dict(title=dict(text="layout"), type="category"),
                  yaxis=dict(title=dict(text=f"F ({measure_note(payload.get('effort_model', '3cc-r'))})",
                                        font=dict(size=10)),

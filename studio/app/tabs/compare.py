@@ -20,11 +20,12 @@ from pathlib import Path
 import viser
 
 from studio.app.download import offer, where
-from studio.app.figures import PLOT_CONFIG, box_figure, empty_figure
+from studio.app.figures import PLOT_CONFIG, TOOLBAR_PX, empty_figure
 from studio.app.jobs import config_design, config_design_name, design_config
 from studio.app.tabs.base import Tab
 from studio.app.tabs.layout import error_markdown
 from studio.errors import StudioError
+from studio.evaluate.figures import comparison_box_figure
 from studio.evaluate.store import Job, StoreError
 from studio.glossary import COMPARABLE, DIRECTION, figure_note
 
@@ -195,7 +196,7 @@ class CompareTab(Tab):
                          f"{w['mean_diff']:.3f} | {fmt_p(w.get('p_holm'))} | "
                          f"{'yes' if w.get('significant') else 'no'} |")
         self.gui_result.content = "\n".join(lines)
-        self.gui_box.figure = box_figure(names, [x["effort"]["per_trial"] for x in layouts])
+        self.gui_box.figure = comparison_box_figure(res, names, top=TOOLBAR_PX + 60)
         self.shown = job.id
         self.gui_make_report.disabled = False
 
