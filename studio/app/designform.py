@@ -9,6 +9,10 @@ draft raises exactly the ``DesignError`` line the same file gives on the command
 (a value that is not a number or a cell stays as typed, so the message names it).
 
 Cells are written "0, 7, 24" (commas or spaces) or as ranges "0-7".
+
+The placement keys of the canvas (``distance``, ``up``, ``right``, ``tilt``) are each a
+number or a range ``{"min": A, "max": B, "step": S}`` (each part as typed), as a design
+file has them; ``make_range`` and ``make_fixed`` turn one into the other.
 """
 
 from __future__ import annotations
@@ -18,7 +22,12 @@ import re
 from dataclasses import dataclass, field
 from typing import Any
 
-from studio.design.design import Design, design_from_data
+from studio.design.design import (
+    MAX_DISTANCE_M,
+    PLACEMENT_KEYS,
+    Design,
+    design_from_data,
+)
 
 CANVAS_KEYS = ("width", "height", "distance", "right", "up", "tilt", "rows", "cols")
 INTEGER_KEYS = ("rows", "cols")
@@ -26,6 +35,13 @@ NEW_BUTTON_SIZE = 0.06       # metres, or less when the cells are smaller
 _INT = re.compile(r"^-?\d+$")
 _RANGE = re.compile(r"^(\d+)-(\d+)$")
 MAX_RANGE = 1000             # a range longer than this stays as typed (and is refused)
+RANGE_PARTS = ("min", "max", "step")
+# A fixed value turned into a range: value - d to value + d in steps of d (metres; tilt
+# degrees), inside the key's limits where the value allows it.
+NEW_RANGE_STEP = {"distance": 0.1, "up": 0.1, "right": 0.1, "tilt": 10.0}
+PLACEMENT_DEFAULTS = {"distance": 0.58, "up": 0.0, "right": 0.0, "tilt": 0.0}
+_LIMITS = {"distance": (0.0, MAX_DISTANCE_M), "up": (-MAX_DISTANCE_M, MAX_DISTANCE_M),
+           "right": (-MAX_DISTANCE_M, MAX_DISTANCE_M), "tilt": (-80.0, 80.0)}
 
 
 def number(v: Any) -> Any:
@@ -124,16 +140,65 @@ class Draft:
                    for b in d["buttons"]]
         sequences = [SequenceRow(", ".join(s["presses"]), s["count"])
                      for s in d["task"]["sequences"]]
-        return cls(d["name"], dict(d["canvas"]), buttons, sequences, d["task"]["rest_s"],
+        canvas = {k: dict(v) if isinstance(v, dict) else v for k, v in d["canvas"].items()}
+        return cls(d["name"], canvas, buttons, sequences, d["task"]["rest_s"],
                    cells_text(d["constraints"]["forbidden"]), copy.deepcopy(d["people"]))
 
     def copy(self) -> "Draft":
         return copy.deepcopy(self)
 
+    # -- placement ranges ------------------------------------------------------------------
+    def is_range(self, key: str) -> bool:
+        return isinstance(self.canvas.get(key), dict)
+
+    def make_range(self, key: str) -> None:
+        """Turn the fixed placement value ``key`` into a range around it (three values:
+        value - d, value, value + d; shifted to stay inside the key's limits); a range
+        stays as it is."""
+        if key not in PLACEMENT_KEYS:
+            raise ValueError(f"{key!r} is not a placement key; expected one of "
+                             f"{', '.join(PLACEMENT_KEYS)}")
+        if self.is_range(key):
+            return
+        v = number(self.canvas.get(key, PLACEMENT_DEFAULTS[key]))
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            v = PLACEMENT_DEFAULTS[key]
+        d = NEW_RANGE_STEP[key]
+        lo_lim, hi_lim = _LIMITS[key]
+        lo, hi = v - d, v + d
+        if lo <= lo_lim if key == "distance" else lo < lo_lim:
+            lo, hi = v, v + 2 * d
+        elif hi > hi_lim:
+            lo, hi = v - 2 * d, v
+        self.canvas[key] = {"min": round(lo, 9) + 0.0, "max": round(hi, 9) + 0.0, "step": d}
+
+    def make_fixed(self, key: str, value: Any = None) -> None:
+        """Turn the range ``key`` into one value: ``value`` (the placement in use), or the
+        range's middle grid value (its min where the range is malformed)."""
+        r = self.canvas.get(key)
+        if not isinstance(r, dict):
+            return
+        if value is None:
+            lo, hi, step = (number(r.get(p)) for p in RANGE_PARTS)
+            try:    # the grid's middle value (as Design.default_placement), not the grid
+                n = int(round((float(hi) - float(lo)) / float(step)))
+                value = round(lo + n // 2 * step, 9) + 0.0 if lo < hi and step > 0 else lo
+            except (TypeError, ValueError, OverflowError, ZeroDivisionError):
+                value = lo if isinstance(lo, (int, float)) else PLACEMENT_DEFAULTS[key]
+        self.canvas[key] = value
+
+    def set_range(self, key: str, part: str, value: Any) -> None:
+        """One part (min, max or step) of the range ``key``, as typed."""
+        if part not in RANGE_PARTS:
+            raise ValueError(f"{part!r}; expected one of {', '.join(RANGE_PARTS)}")
+        self.make_range(key)
+        self.canvas[key][part] = value
+
     # -- the design it means -------------------------------------------------------------
     def data(self) -> dict:
         """The plain data of the design file these values make."""
-        canvas = {k: integer(v) if k in INTEGER_KEYS else number(v)
+        canvas = {k: {p: number(x) for p, x in v.items()} if isinstance(v, dict)
+                  else integer(v) if k in INTEGER_KEYS else number(v)
                   for k, v in self.canvas.items()}
         constraints = {
             "pinned": {b.name: parse_cell(b.pinned) for b in self.buttons

@@ -63,7 +63,8 @@ class StudioApp:
         self.state = StudioState()
         if design is not None:
             design, self.state.ranged = placed(design, None)   # a ranged design: placed
-            self.state.design, self.state.draft = design, Draft.of(design)
+            self.state.design = design
+            self.state.draft = Draft.of(self.state.ranged or design)
             self.state.design_source = design_source or design.name
             self.state.layout = default_layout(design)
         self.lock = threading.RLock()

@@ -1,7 +1,9 @@
 """The Design tab: edit the session's design, open design files and save them.
 
 The form holds what the designer types (``designform.Draft``): the canvas (size,
-distance, right, up, tilt, rows, cols), the buttons (add, remove, rename, resize, and
+distance, right, up, tilt, rows, cols; each of distance, right, up and tilt fixed or a
+range of placements, min, max and step, which the Layout tab's Placement folder then
+offers), the buttons (add, remove, rename, resize, and
 each one's pinned cell and allowed cells), the sequences (presses by button name, and
 counts), the rest between sequences, and the forbidden cells. Every edit is validated at
 once as a design file with the same values would be (``Draft.check``): a valid edit
@@ -23,12 +25,19 @@ from typing import Callable
 import viser
 
 from studio.app.designfile import design_text, file_name, read_design
-from studio.app.designform import CANVAS_KEYS, Draft, form_words
+from studio.app.designform import CANVAS_KEYS, RANGE_PARTS, Draft, form_words
 from studio.app.download import offer, where
 from studio.app.tabs.base import Tab
 from studio.app.tabs.layout import error_markdown
 from studio.app.upload import CheckedUpload
-from studio.design.design import BUILTIN, MAX_BUTTONS, Design, DesignError, builtin_design
+from studio.design.design import (
+    BUILTIN,
+    MAX_BUTTONS,
+    PLACEMENT_KEYS,
+    Design,
+    DesignError,
+    builtin_design,
+)
 from studio.errors import StudioError
 
 CANVAS_FIELDS = {   # key: (label, step, hint)
@@ -41,6 +50,10 @@ CANVAS_FIELDS = {   # key: (label, step, hint)
     "rows": ("Rows", 1, "cells top to bottom (cell = row * cols + col)"),
     "cols": ("Cols", 1, "cells from the user's left"),
 }
+PLACEMENT_MODES = ("fixed", "range")    # a placement key: one value, or {min, max, step}
+MODE_LABELS = {"distance": "Distance is", "right": "Right is", "up": "Up is", "tilt": "Tilt is"}
+RANGE_LABELS = {"distance": "Distance", "right": "Right", "up": "Up", "tilt": "Tilt"}
+RANGE_UNITS = {"distance": "m", "right": "m", "up": "m", "tilt": "degrees"}
 SAVE_FORMATS = ("Save TOML", "Save JSON")
 BUTTON_ACTIONS = ("Add button", "Remove button")
 SEQUENCE_ACTIONS = ("Add sequence", "Remove sequence")
@@ -99,11 +112,30 @@ class DesignTab(Tab):
             self.gui_name.on_update(self._on(lambda v: self.set_name(v)))
             self._slot(gui, "name")
             self.gui_canvas = {}
+            self.gui_modes = {}      # placement key -> its fixed | range dropdown
+            self.gui_ranges = {}     # placement key -> {min, max, step: number handle}
             for key in CANVAS_KEYS:
                 label, step, hint = CANVAS_FIELDS[key]
+                if key in PLACEMENT_KEYS:
+                    mode = gui.add_dropdown(
+                        MODE_LABELS[key], PLACEMENT_MODES, initial_value=PLACEMENT_MODES[0],
+                        hint=f"fixed: one value; range: placements min to max in steps, "
+                             f"which the Layout tab's Placement folder offers ({hint})")
+                    mode.on_update(self._on(lambda v, key=key: self.set_canvas_mode(key, v)))
+                    self.gui_modes[key] = mode
                 h = gui.add_number(label, 0 if step == 1 else 0.0, step=step, hint=hint)
                 h.on_update(self._on(lambda v, key=key: self.set_canvas(key, v)))
                 self.gui_canvas[key] = h
+                if key in PLACEMENT_KEYS:
+                    parts = {}
+                    for part in RANGE_PARTS:
+                        ph = gui.add_number(f"{RANGE_LABELS[key]} {part} ({RANGE_UNITS[key]})",
+                                            0.0, step=step, visible=False,
+                                            hint=f"the range's {part} ({hint})")
+                        ph.on_update(self._on(
+                            lambda v, key=key, part=part: self.set_canvas_range(key, part, v)))
+                        parts[part] = ph
+                    self.gui_ranges[key] = parts
                 self._slot(gui, key)
         with gui.add_folder("Buttons"):
             self.gui_button = gui.add_dropdown("Button", (button_option(0, ""),),
@@ -188,13 +220,33 @@ class DesignTab(Tab):
             self.button = min(self.button, max(len(d.buttons) - 1, 0))
             self.sequence = min(self.sequence, max(len(d.sequences) - 1, 0))
             self.gui_name.value = str(d.name)
-            for key, h in self.gui_canvas.items():
-                h.value = d.canvas.get(key, 0)
+            self._redraw_canvas()
             self._redraw_button()
             self._redraw_sequence()
             self.gui_rest.value = d.rest_s if isinstance(d.rest_s, (int, float)) else 0.0
             self.gui_forbidden.value = d.forbidden
             self._show_error()
+
+    def _redraw_canvas(self) -> None:
+        """The canvas fields; a placement key shows its value or its range's three parts."""
+        d, st = self.app.state.draft, self.app.state
+        for key, h in self.gui_canvas.items():
+            v = d.canvas.get(key, 0)
+            if key not in PLACEMENT_KEYS:
+                h.value = v
+                continue
+            ranged = d.is_range(key)
+            self.gui_modes[key].value = PLACEMENT_MODES[ranged]
+            h.visible = not ranged
+            if not ranged:
+                h.value = v
+            else:     # (hidden) where the canvas floats now: the value "fixed" would keep
+                h.value = getattr(st.design.canvas, key)
+            for part, ph in self.gui_ranges[key].items():
+                ph.visible = ranged
+                x = v.get(part) if ranged else None
+                if isinstance(x, (int, float)) and not isinstance(x, bool):
+                    ph.value = x
 
     def _redraw_button(self) -> None:
         d = self.app.state.draft
@@ -238,10 +290,14 @@ class DesignTab(Tab):
         check``'s text, which counts the feasible layouts) follows from the design worker."""
         with self.app.lock:
             st = self.app.state
-            design = st.design
+            design = st.ranged if st.ranged is not None else st.design
+            n = len(design.placements())
+            where = (f"; {n} placements of its canvas (Layout tab, Placement)"
+                     if design.ranges else "")
             self.gui_status.content = (f"Design **{design.name}** (hash {design.hash}), from "
                                        f"{st.design_source}: {design.n_buttons} buttons on a "
-                                       f"{design.canvas.rows} x {design.canvas.cols} grid")
+                                       f"{design.canvas.rows} x {design.canvas.cols} grid"
+                                       f"{where}")
             self.gui_summary.content = "Checking the design (counting its feasible layouts)..."
 
     def show_check(self, text: str) -> None:
@@ -299,10 +355,11 @@ class DesignTab(Tab):
         st.design_error = ""
         self.error_field = None
         self._show_error()
-        if had_error and design == st.design:     # back to the design in use: check it again
+        current = st.ranged if st.ranged is not None else st.design   # what the form edits
+        if had_error and design == current:       # back to the design in use: check it again
             self.redraw_summary()
             self.app.check_design()
-        if design != st.design:
+        if design != current:
             self.app.tabs.layout.set_design(design, from_form=True)
         return True
 
@@ -311,6 +368,28 @@ class DesignTab(Tab):
 
     def set_canvas(self, key: str, value) -> bool:
         return self.edit(lambda d: d.canvas.__setitem__(key, value), key)
+
+    def set_canvas_mode(self, key: str, mode: str) -> bool:
+        """A placement key fixed (at the value the canvas has now) or a range (around its
+        value: three placements), as the designer chose; the fields follow."""
+        if key not in PLACEMENT_KEYS or mode not in PLACEMENT_MODES:
+            return False
+        with self.app.lock:
+            st = self.app.state
+
+            def change(d: Draft) -> None:
+                if mode == "range":
+                    d.make_range(key)
+                else:      # the value where the canvas floats now, if the ranges placed it
+                    now = st.design.placement.get(key) if st.ranged is not None else None
+                    d.make_fixed(key, now)
+            ok = self.edit(change, key)
+            self._redraw_canvas()
+            return ok
+
+    def set_canvas_range(self, key: str, part: str, value) -> bool:
+        """One part (min, max or step) of the range of a placement key."""
+        return self.edit(lambda d: d.set_range(key, part, value), key)
 
     def select_button(self, k: int) -> None:
         with self.app.lock:
@@ -448,7 +527,7 @@ class DesignTab(Tab):
                 self.gui_file_message.content = error_markdown(
                     f"Not saved: the form has an error ({st.design_error}); fix it first.")
                 return None
-            design = st.design
+            design = st.ranged if st.ranged is not None else st.design   # with its ranges
         app.store.save_design(design)
         text = design_text(design, fmt)
         folder = app.store.path.parent / "designs"

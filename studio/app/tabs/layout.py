@@ -200,18 +200,25 @@ class LayoutTab(Tab):
         app = self.app
         with app.lock:
             st = app.state
-            design, st.ranged = placed(design, st.ranged)     # a ranged design: placed
+            old_ranged = st.ranged
+            keep = st.design.placement if from_form and old_ranged is not None else None
+            design, st.ranged = placed(design, st.ranged, keep)   # a ranged design: placed
             layout = (Layout(tuple(LayoutSpace(design).check(cells)), design.canvas)
                       if cells is not None else layout_for_design(st.layout, design))
             if source is not None:
                 st.design_source = source
-            if not from_form:
-                st.draft = Draft.of(design)
+            if not from_form:   # the form holds the ranged design where there is one
+                st.draft = Draft.of(st.ranged if st.ranged is not None else design)
             st.design_error = ""
             same = design == st.design
+            ranges_changed = st.ranged != old_ranged
+            if push and (not same or ranges_changed):
+                # Undo goes back to the ranges as they were where they changed.
+                st.history.push(old_ranged if ranges_changed and old_ranged is not None
+                                else st.design, st.layout.cells)
+            if same and design.placed != st.design.placed:
+                st.design = design       # the same canvas, now a placement of the ranges
             if not same:
-                if push:
-                    st.history.push(st.design, st.layout.cells)
                 self.people.follow_design(st.design, design)
                 st.design, st.layout = design, layout
                 if st.costmap_design != design.task_hash:

@@ -7,8 +7,9 @@ the ranged design ``at`` the chosen placement (a canvas that is fixed), and the 
 design is kept in ``StudioState.ranged``. One dropdown per ranged key picks its grid value;
 a choice is a design change (``LayoutTab.set_design``): the canvas moves in the 3D view,
 the layout is evaluated there, jobs and saved layouts take that placement, and Undo walks
-back. The Design tab edits the placed design (its form has no ranges): an edit there ends
-the ranges, and the folder hides.
+back. The Design tab's form edits the ranged design itself (each placement key fixed or a
+range): a form edit keeps the placement in use where the new ranges still hold it, turning
+every key back to a fixed value ends the ranges, and the folder hides.
 
 *Placement map overlay* answers "where should this panel float?" in the 3D view: the
 layout's F at every placement (``studio.evaluate.placement.placement_map``: one planner
@@ -40,13 +41,19 @@ def placement_words(placement: dict[str, float]) -> str:
                      for k, v in placement.items())
 
 
-def placed(design: Design, ranged: Design | None) -> tuple[Design, Design | None]:
+def placed(design: Design, ranged: Design | None,
+           keep: dict[str, float] | None = None) -> tuple[Design, Design | None]:
     """(the design to work on, the ranged design it is a placement of, or None).
 
-    A design with ranges is worked on at its default placement; one that is a placement of
-    ``ranged`` (the session's ranged design) keeps it; any other ends it."""
+    A design with ranges is worked on at its default placement, or at ``keep`` (the
+    placement in use, for an edit of the ranges in the Design tab) where its ranges hold
+    it (a key no longer ranged is dropped, one off the new grid takes its middle); one that
+    is a placement of ``ranged`` (the session's ranged design) keeps it; any other ends it."""
     if design.ranges:
-        return design.at({}), design
+        grids = design.placement_ranges
+        kept = {k: v for k, v in (keep or {}).items()
+                if k in grids and any(abs(g - v) <= 1e-9 for g in grids[k])}
+        return design.at(kept), design
     if ranged is not None and design.placed:
         try:
             if ranged.at(dict(design.placed)) == design:
