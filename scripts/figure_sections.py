@@ -498,7 +498,8 @@ def bench_table(b: dict) -> str:
             "exhaustive_4x8_presses_per_s_one_core", "exhaustive_default_presses_per_s_one_core",
             "exhaustive_4x8_vs_default_per_press", "failed_sections",
             # their own sections' figures (long_task_bench, placement_bench)
-            "long_task_cost_ratio", "long_task", "placement_map_ratio", "placement"}
+            "long_task_cost_ratio", "long_task", "placement_map_ratio", "placement",
+            "front_step_ratio"}     # (its row is front_step's)
     ceiling = (c["steps_per_s"] / c["processes"] / 25) if c else None
     labels = {
         "rl_training_steps_per_s": lambda v: (
@@ -527,6 +528,14 @@ def bench_table(b: dict) -> str:
         "replay_frame_s": lambda v: ("studio, replay frame (pose, tendon paths, viser update)",
                                      _value(v, 1e3, " ms")),
         "rl_trial_s": lambda v: ("RL user, one three-button trial", _value(v, 1e3, " ms")),
+        "front_step": lambda v: (
+            f"multi-objective optimizer, one step ({v['method']}, "
+            f"{','.join(v['objectives'])}: one generation of {v['pop_size']:.0f} layouts "
+            "suggested and reported, trials read from the store) against one evaluation "
+            f"of {v['layout']}",
+            f"{_value(v['step_s'], 1e3, ' ms')} = **{v['ratio']:.3f}x** one evaluation "
+            f"({v['evaluation_s']['median'] * 1e3:.0f} ms); Ax's multi-objective BO not "
+            "timed (its first BO step took minutes here)"),
         "exhaustive_population": lambda v: (
             f"exhaustive search, first {v['layouts']} layouts, {v['people']} people against "
             f"one body ({v['workers']} workers)",

@@ -525,6 +525,103 @@ def _placement(repeats: int, out: dict, lines: list[str]) -> None:
                  f"builds a scene per placement, {r['map_cold_s']:.1f} s")
 
 
+#: The multi-objective optimizer the ``front-step`` section times, and what it searches.
+FRONT_STEP_OBJECTIVES = ("effort", "time")
+FRONT_STEP_GENERATIONS = 3
+#: Ax's multi-objective BO (``--method bo --objectives``) is not timed: its first BO step
+#: (qLogNEHVI over one GP per measure) was measured at minutes on two shared cores
+#: (studio/optimize/mobo.py), beyond a bench section's tens of seconds.
+MOBO_NOT_TIMED = ("Ax's multi-objective BO (--method bo --objectives) not timed: its first "
+                  "BO step was measured at minutes on two shared cores (optimize/mobo.py)")
+
+
+def front_step_cost(repeats: int = 3, generations: int = FRONT_STEP_GENERATIONS,
+                    layout: str = "8,9,10", seed: int = 0) -> dict:
+    """One step of NSGA-II (``optimize --method nsga2 --objectives effort,time`` on the
+    method's three-button design, one trial per layout): its ``suggest`` (pymoo's tell of
+    the last generation and ask of the next) and its ``report`` of every layout of the
+    generation, with the simulation excluded: a first run of ``generations`` generations
+    fills a store of its own, and a second run with the same seeds (the same proposals)
+    reads every trial from it; the steps of that second run are timed (``step_s``: one
+    generation, median), beside one evaluation of ``layout`` in the same run (median), as
+    ``ratio``. ``score_s``: the second run's reads of the store per generation, apart."""
+    import tempfile
+    from pathlib import Path
+
+    from studio.design.design import builtin_design
+    from studio.evaluate.evaluation import evaluate
+    from studio.evaluate.store import Store
+    from studio.optimize.base import SearchSpace
+    from studio.optimize.nsga import NSGA2
+    from studio.optimize.objective import Objective
+
+    design = builtin_design("method-three")
+
+    def run(store) -> dict:
+        objective = Objective(design, trials=1, seed=seed, store=store)
+        opt = NSGA2(FRONT_STEP_OBJECTIVES)
+        opt.measures = objective.measures
+        space = SearchSpace(design=design, layouts=objective.space, task=objective.task.name,
+                            user="planner", trials=1, seed=seed,
+                            frequencies=objective.frequencies)
+        opt.configure(space, generations * opt.pop_size, seed)
+        steps, scores, layouts = [], [], 0
+        try:
+            for _ in range(generations):
+                t0 = time.perf_counter()
+                batch = opt.suggest(max_n=opt.pop_size)
+                t_suggest = time.perf_counter() - t0
+                if not batch:
+                    break
+                t0 = time.perf_counter()
+                got = objective.score_many(batch)
+                scores.append(time.perf_counter() - t0)
+                t0 = time.perf_counter()
+                for lay, sc in zip(batch, got):
+                    opt.report(tuple(lay), sc)
+                steps.append(t_suggest + time.perf_counter() - t0)
+                layouts += len(batch)
+        finally:
+            opt.close()
+        return {"steps": steps, "scores": scores, "layouts": layouts,
+                "simulated": len(objective.simulated), "store_hits": objective.store_hits,
+                "sim_s": objective.sim_seconds}
+
+    evaluate(layout, design, trials=1)
+    one = _stats([_timed(lambda: evaluate(layout, design, trials=1))
+                  for _ in range(max(1, repeats))])
+    with tempfile.TemporaryDirectory(prefix="bench-front-") as tmp:
+        store = Store(Path(tmp) / "store.sqlite")
+        t0 = time.perf_counter()
+        cold = run(store)                    # simulates the generations' layouts
+        cold_s = time.perf_counter() - t0
+        warm = run(store)                    # the same proposals, read from the store
+        store.close()
+    if not warm["steps"]:
+        raise StudioError("nsga2 proposed no layouts")
+    step = _stats(warm["steps"])
+    per_layout = warm["layouts"] / len(warm["steps"])
+    return {"method": "nsga2", "objectives": list(FRONT_STEP_OBJECTIVES),
+            "design": design.name, "pop_size": per_layout, "generations": len(warm["steps"]),
+            "step_s": step, "score_s": _stats(warm["scores"]), "evaluation_s": one,
+            "ratio": step["median"] / one["median"], "layout": layout,
+            "warm_simulated_layouts": warm["simulated"], "warm_store_hits": warm["store_hits"],
+            "cold_run_s": cold_s, "cold_simulated_layouts": cold["simulated"],
+            "mobo": MOBO_NOT_TIMED}
+
+
+def _front_step(repeats: int, out: dict, lines: list[str]) -> None:
+    r = front_step_cost(min(repeats, 3))
+    out["front_step_ratio"] = r["ratio"]
+    out["front_step"] = r
+    lines.append(f"multi-objective step (nsga2, {','.join(r['objectives'])}, "
+                 f"{r['pop_size']:.0f} layouts a generation, trials from the store): "
+                 f"{r['step_s']['median'] * 1e3:.1f} ms = {r['ratio']:.3f} evaluations of "
+                 f"{r['layout']} ({r['evaluation_s']['median'] * 1e3:.0f} ms each); reading "
+                 f"the generation's trials {r['score_s']['median'] * 1e3:.1f} ms; "
+                 f"{r['mobo']}")
+
+
 def _soak(minutes: float, out: dict, lines: list[str]) -> None:
     from studio.app.soak import soak
     from studio.progress import note
@@ -543,7 +640,7 @@ _SECTION_FUNCS: dict[str, Callable] = {
     "population-tree": _population_tree,
     "all-cores": _all_cores, "costmap": _costmap, "tree": _tree, "design-4x8": _design_4x8,
     "rl-trial": _rl_trial, "cluster": _cluster, "long-task": _long_task,
-    "placement": _placement,
+    "placement": _placement, "front-step": _front_step,
     **{name: (lambda repeats, out, lines, name=name: [
         _hook(*spec, out, lines) for spec in [HOOKS[name], *MORE_HOOKS.get(name, [])]])
        for name in HOOKS},

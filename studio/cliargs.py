@@ -19,7 +19,8 @@ from studio.outputs import output_problem
 #: The sections of `bench`, in the order they run (its --only choices).
 BENCH_SECTIONS = ("physics", "planner", "bodies", "population", "population-tree", "all-cores",
                   "costmap", "tree", "design-4x8", "rl-training", "exhaustive", "bo", "ui-agent",
-                  "drag", "replay", "rl-trial", "cluster", "long-task", "placement", "soak")
+                  "drag", "replay", "rl-trial", "cluster", "long-task", "placement", "front-step",
+                  "soak")
 #: Sections that run only when named in --only (``soak`` lasts --minutes, 30 by default).
 OPT_IN_SECTIONS = ("soak",)
 SOAK_MINUTES_MAX = 24 * 60
