@@ -11,11 +11,10 @@ ROOT = Path(__file__).resolve().parents[1]
 #: them until ``figures.py run SECTION`` measures it again; the suite fails on any other
 #: section that goes stale, and on one of these that is fresh again (strike it here).
 KNOWN_STALE = {
-    "bench", "bodies", "button_size", "cluster", "costmap_planner", "design_gaps", "endurance",
-    "evaluate_default", "export", "fast_scheme", "fast_scheme_replays", "fresh_seeds",
-    "long_task_bench", "measures", "optimize_five", "optimize_replay", "optimize_three",
-    "placement", "placement_bench", "population", "population_tree_bench", "press_rule",
-    "soak", "tradeoffs", "validation", "verdict",
+    "bench", "cluster", "design_gaps", "endurance", "fast_scheme", "fast_scheme_replays",
+    "fresh_seeds", "long_task_bench", "measures", "optimize_five", "optimize_replay",
+    "optimize_three", "placement", "placement_bench", "population", "population_tree_bench",
+    "press_rule", "soak", "tradeoffs", "validation",
 }
 
 
