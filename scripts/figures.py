@@ -128,7 +128,12 @@ def code_hashes(files: dict[str, bytes]) -> dict:
     per = {rel: _digest(canonical_code(rel, files[rel])) for rel in sorted(files)}
     whole = _digest("".join(f"{rel}\0{h}\n" for rel, h in per.items()).encode())
     return {"paths": list(SIM_CODE), "excluded": list(SIM_CODE_EXCLUDED), "hash": whole,
-            "files": per}
+            "python": _python(), "files": per}
+
+
+def _python() -> str:
+    """The Python that hashed (a syntax tree's dump may differ between Python versions)."""
+    return "%d.%d" % sys.version_info[:2]
 
 
 def sim_code(root: Path = ROOT) -> dict:
@@ -196,6 +201,16 @@ def stale_sections(root: Path = ROOT, data: Path | None = None) -> list[str]:
         rerun = f"rerun `python scripts/figures.py run {name}`"
         commit = str(meta.get("commit", ""))
         then = meta.get("sim_code")
+        if then is not None and then.get("python", _python()) != _python():
+            clean = commit and not commit.endswith("+dirty")
+            again = sim_code_at(commit, root) if clean else None   # hash it again here
+            if again is None:
+                out.append(f"{name}: its simulation code was hashed with Python "
+                           f"{then['python']}, this is Python {_python()}, and its commit "
+                           f"{commit} cannot be read from git here; run check with Python "
+                           f"{then['python']} or {rerun}")
+                continue
+            then = again
         if then is None:                    # measured before the hash was recorded
             if commit.endswith("+dirty"):
                 out.append(f"{name}: measured on uncommitted changes to commit {commit[:-6]} "

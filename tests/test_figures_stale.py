@@ -111,3 +111,15 @@ def test_run_records_the_simulation_code_it_measured(tmp_path, monkeypatch):
                                               "studio/evaluate/trial.py",
                                               "models/motion_policy.zip"}
     assert "studio/users/train_motion.py" not in meta["sim_code"]["files"]
+
+
+def test_a_hash_made_by_another_python_is_not_taken_for_a_change(copy):
+    path = copy / "docs" / "figures" / "export.json"
+    saved = json.loads(path.read_text())
+    saved["meta"]["sim_code"]["python"] = "2.7"
+    saved["meta"]["sim_code"]["hash"] = "0" * 16
+    path.write_text(json.dumps(saved))
+    (line,) = figures.stale_sections(copy)      # no git in the copy: says why it cannot tell
+    assert line.startswith("export: its simulation code was hashed with Python 2.7, this is "
+                           "Python 3.")
+    assert line.endswith("rerun `python scripts/figures.py run export`")
