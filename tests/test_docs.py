@@ -12,9 +12,8 @@ ROOT = Path(__file__).resolve().parents[1]
 #: section that goes stale, and on one of these that is fresh again (strike it here).
 KNOWN_STALE = {
     "bench", "cluster", "design_gaps", "endurance", "fast_scheme", "fast_scheme_replays",
-    "fresh_seeds", "long_task_bench", "optimize_five", "optimize_replay", "optimize_three",
-    "placement_bench", "population", "population_tree_bench", "soak", "tradeoffs",
-    "validation",
+    "fresh_seeds", "optimize_five", "optimize_replay", "optimize_three", "population", "soak",
+    "tradeoffs",
 }
 
 
