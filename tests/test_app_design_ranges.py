@@ -201,3 +201,26 @@ def test_a_studio_opened_on_a_ranged_design_shows_its_ranges_in_the_form(tmp_pat
         assert app.state.design.canvas.width == 0.7
     finally:
         app.stop()
+
+
+def test_adding_or_removing_a_person_keeps_the_ranges_and_the_placement(tmp_path):
+    from studio.app.people import NewPerson
+
+    app = start_studio(tmp_path / "sessions", design=RANGED)
+    try:
+        layout = app.tabs.layout
+        layout.placement.choose({"up": -0.3, "distance": 0.48})
+        assert app.wait_idle(120)
+        assert layout.people.add(NewPerson("tall woman", "right", "female", "95", 1.0, 1.0))
+        assert app.wait_idle(120)
+        st = app.state
+        assert st.ranged is not None and st.ranged.placement_ranges == RANGED.placement_ranges
+        assert len(st.ranged.people) == len(RANGED.people) + 1
+        assert st.design.placement == {"distance": 0.48, "up": -0.3}
+        assert layout.people.remove(0) and app.wait_idle(120)
+        assert st.ranged.placement_ranges == RANGED.placement_ranges
+        assert [p.name for p in st.design.people] == [p.name for p in RANGED.people[1:]] + [
+            "tall woman"]
+        assert st.design.placement == {"distance": 0.48, "up": -0.3}
+    finally:
+        app.stop()

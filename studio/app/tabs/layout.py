@@ -192,16 +192,20 @@ class LayoutTab(Tab):
             self.move(button, cell)
 
     def set_design(self, design: Design, cells=None, source: str | None = None,
-                   message: str = "", from_form: bool = False, push: bool = True) -> None:
+                   message: str = "", from_form: bool = False, push: bool = True,
+                   keep_placement: bool = False) -> None:
         """Work on another design (or an edited one): the scene, the pickers and the layout
         follow; ``cells`` (feasible for it) or the current layout carried over
         (``layout_for_design``). ``from_form``: the edit came from the Design tab's form,
-        which keeps what is typed; otherwise the form shows the new design."""
+        which keeps what is typed; otherwise the form shows the new design. A ranged design
+        edited in the form, or with ``keep_placement`` (an edit of its people), stays at the
+        placement in use where its ranges hold it."""
         app = self.app
         with app.lock:
             st = app.state
             old_ranged = st.ranged
-            keep = st.design.placement if from_form and old_ranged is not None else None
+            keep = (st.design.placement if (from_form or keep_placement) and old_ranged is not None
+                    else None)
             design, st.ranged = placed(design, st.ranged, keep)   # a ranged design: placed
             layout = (Layout(tuple(LayoutSpace(design).check(cells)), design.canvas)
                       if cells is not None else layout_for_design(st.layout, design))

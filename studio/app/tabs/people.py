@@ -144,13 +144,13 @@ class PeopleFolder:
         with self.app.lock:
             st = self.app.state
             try:
-                design = add_person(st.design, new, st.design_source)
+                design = add_person(st.ranged or st.design, new, st.design_source)
             except DesignError as exc:        # named as the People list shows them
                 names = [p.name for p in st.design.people] + [str(new.name).strip()]
                 self.say(f"Not added: {form_words(str(exc), st.design.name, people=names)}",
                          "error")
                 return False
-            self.tab.set_design(design)
+            self.tab.set_design(design, keep_placement=True)
             self.select(len(design.people) - 1)
             self.say(f"Added {design.people[-1].name!r}: design hash {design.hash}.")
             return True
@@ -159,14 +159,14 @@ class PeopleFolder:
         with self.app.lock:
             st = self.app.state
             try:
-                design = remove_person(st.design, index, st.design_source)
+                design = remove_person(st.ranged or st.design, index, st.design_source)
             except DesignError as exc:
                 names = [p.name for p in st.design.people]
                 self.say(f"Not removed: {form_words(str(exc), st.design.name, people=names)}",
                          "error")
                 return False
             gone = st.design.people[index].name
-            self.tab.set_design(design)
+            self.tab.set_design(design, keep_placement=True)
             self.say(f"Removed {gone!r}: design hash {design.hash}.")
             return True
 
