@@ -149,16 +149,16 @@ HOOKS = {
            "Ax BO (s per iteration)"),
     "ui-agent": ("ui_agent_s_to_2pct", "studio.optimize.bench_hooks", "ui_agent_time_to_gap",
                  "UI agent time to 2% of optimum (s)"),
-    "drag": ("drag_to_effort_s", "studio.app.bench_hooks", "drag_to_effort_latency",
+    "drag": ("drag_to_effort_s", "studio.app.studio_bench", "drag_to_effort_latency",
              "studio drag-to-effort latency (s)"),
-    "replay": ("replay_frame_s", "studio.app.bench_hooks", "replay_frame_time",
+    "replay": ("replay_frame_s", "studio.app.studio_bench", "replay_frame_time",
                "studio replay frame (s)"),
 }
 # More hooks of a section, run after its own (same arguments as HOOKS).
 MORE_HOOKS = {
-    "drag": [("drag_to_effort_4x8_s", "studio.app.bench_hooks", "drag_to_effort_latency_4x8",
+    "drag": [("drag_to_effort_4x8_s", "studio.app.studio_bench", "drag_to_effort_latency_4x8",
               "studio drag-to-effort latency, 4 x 8 design (s)"),
-             ("drag_to_effort_4x8_paused_s", "studio.app.bench_hooks",
+             ("drag_to_effort_4x8_paused_s", "studio.app.studio_bench",
               "drag_to_effort_latency_4x8_paused",
               "studio drag-to-effort latency, 4 x 8 design, pausing after each result (s)")],
 }

@@ -377,7 +377,7 @@ def _population_lines(pop, objective: str, model: str = "3cc-r") -> list[str]:
 
 
 def cmd_evaluate(args):
-    from studio.evaluate.comfort import add_measures, button_line, measure_lines
+    from studio.evaluate.comfort_measures import add_measures, button_line, measure_lines
     from studio.evaluate.endurance_words import endurance_lines
     from studio.evaluate.evaluation import check_request, get_user, person_scene
     from studio.evaluate.population import distinct_bodies, evaluate_population

@@ -18,7 +18,7 @@ both are that person's F).
 
 The page needs no network: plotly's script is embedded once (``plotly.offline.get_plotlyjs``),
 the layouts are inline SVG, nothing is loaded from a URL. Numbers and tests come from the
-evaluation and compare modules; the figures from ``studio.evaluate.figures``.
+evaluation and compare modules; the figures from ``studio.evaluate.result_plots``.
 """
 
 from __future__ import annotations
@@ -36,7 +36,7 @@ from studio.design.describe import check_report
 from studio.design.design import Design, builtin_design
 from studio.design.geometry import Layout
 from studio.errors import StudioError
-from studio.evaluate.comfort import button_measures, population_measures
+from studio.evaluate.comfort_measures import button_measures, population_measures
 from studio.evaluate.compare import (
     ALPHA,
     Comparison,
@@ -55,7 +55,6 @@ from studio.evaluate.evaluation import (
     person_scene,
 )
 from studio.evaluate.evaluation import check_request as check_evaluation
-from studio.evaluate.figures import comparison_box_figure, costmap_figure
 from studio.evaluate.population import (
     DEFAULT_OBJECTIVE,
     Population,
@@ -65,6 +64,7 @@ from studio.evaluate.population import (
     distinct_bodies,
     evaluate_population,
 )
+from studio.evaluate.result_plots import comparison_box_figure, costmap_figure
 from studio.evaluate.store import Store
 from studio.glossary import figure_note, measure_words, success_note
 from studio.provenance import git_commit, machine, versions

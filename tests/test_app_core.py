@@ -23,10 +23,10 @@ from studio.app.editing import (
     move_button,
     ray_canvas_uv,
 )
-from studio.app.figures import effort_figure, heatmap_figure
-from studio.app.replay import QUANTITIES, Replay, colormap
+from studio.app.plots import effort_figure, heatmap_figure
 from studio.app.service import compute
 from studio.app.sessions import ImportRefused, export_layout, export_text, parse_layout
+from studio.app.trial_replay import QUANTITIES, Replay, colormap
 from studio.design.design import builtin_design, load_design
 from studio.design.geometry import CANVAS, Layout, LayoutError
 from studio.design.task import get_task
@@ -322,7 +322,7 @@ def test_editor_effort_on_a_design_with_rests_is_the_evaluate_number():
 
 
 def test_bench_hooks_report_median_and_spread():
-    from studio.app.bench_hooks import (
+    from studio.app.studio_bench import (
         drag_to_effort_latency,
         drag_to_effort_latency_4x8,
         replay_frame_time,
@@ -371,7 +371,7 @@ def test_an_imported_file_may_carry_a_unicode_name():
 
 # -- figures -----------------------------------------------------------------------------------
 def test_replay_figures_share_their_time_axis_and_say_their_units(scene, rollout):
-    from studio.app.figures import C_EFF_LABEL, MUSCLE_FONT_PX
+    from studio.app.plots import C_EFF_LABEL, MUSCLE_FONT_PX
 
     rp = Replay.from_rollout(scene, get_user("planner", scene), rollout)
     heat, eff = heatmap_figure(rp, "activation", 0.5), effort_figure(rp, 0.5)

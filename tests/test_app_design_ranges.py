@@ -204,7 +204,7 @@ def test_a_studio_opened_on_a_ranged_design_shows_its_ranges_in_the_form(tmp_pat
 
 
 def test_adding_or_removing_a_person_keeps_the_ranges_and_the_placement(tmp_path):
-    from studio.app.people import NewPerson
+    from studio.app.people_form import NewPerson
 
     app = start_studio(tmp_path / "sessions", design=RANGED)
     try:

@@ -14,10 +14,10 @@ import numpy as np
 import pytest
 from apphelpers import short_long_design, start_studio, wait_for
 
-from studio.app.endurance import endurance_lines
-from studio.app.figures import MAX_POINTS, effort_figure, heatmap_figure, strength_figure
-from studio.app.replay import Replay, binned
-from studio.app.tabs.replay import PLAYER_HZ, SPEEDS
+from studio.app.endurance_markdown import endurance_lines
+from studio.app.plots import MAX_POINTS, effort_figure, heatmap_figure, strength_figure
+from studio.app.tabs.replay_tab import PLAYER_HZ, SPEEDS
+from studio.app.trial_replay import Replay, binned
 from studio.design.design import builtin_design
 from studio.evaluate.endurance_words import endurance_phrase, strength_phrase
 from studio.sim.fatigue_sets import REGIONS

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from studio.app.people import NewPerson, add_person, remove_person
+from studio.app.people_form import NewPerson, add_person, remove_person
 from studio.design.design import DesignError, load_design
 from studio.evaluate.population import body_of, evaluate_population, score_population
 from studio.sim.scene import person_scale

@@ -72,7 +72,7 @@ def test_the_layout_tab_says_what_f_is_and_the_glossary_explains_every_term(stud
 
 
 def test_the_replay_and_compare_say_units_and_directions(studio):
-    from studio.app.figures import heatmap_figure
+    from studio.app.plots import heatmap_figure
 
     app = studio.app
     rp = app.state.replay
@@ -556,7 +556,7 @@ def test_exports_and_saved_designs_arrive_as_downloads_and_say_where(studio):
     """Export (JSON), Export .glb and Save design start a download in the browser at once
     (viser's save_immediately; before, the file came only through a link in a toast), the
     downloaded bytes are the file written on disk, and the message says where that is."""
-    from studio.app.tabs.design import SAVE_FORMATS
+    from studio.app.tabs.design_tab import SAVE_FORMATS
 
     app, page = studio.app, studio.page
     assert app.tabs.sessions.save_layout("download me", "")

@@ -23,7 +23,7 @@ from studio.evaluate.batches import (
     stream_trials,
     tree_chunks,
 )
-from studio.evaluate.bench_hooks import noop
+from studio.evaluate.evaluate_bench import noop
 from studio.evaluate.executors import ExecutorError, LocalExecutor, job_executor_settings
 from studio.evaluate.prefix_tree import all_three_button_layouts, evaluate_tree, path_of
 from studio.evaluate.store import Store

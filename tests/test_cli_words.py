@@ -108,7 +108,7 @@ def test_compare_box_plot_axis_says_what_f_is(sessions, monkeypatch):
 
 
 def test_the_reports_box_plot_axis_says_what_f_is():
-    from studio.evaluate.figures import comparison_box_figure
+    from studio.evaluate.result_plots import comparison_box_figure
 
     payload = {"layouts": [{"layout": [8, 9, 10], "effort": {"per_trial": [3.0, 3.2]}},
                            {"layout": [15, 16, 17], "effort": {"per_trial": [2.4, 2.5]}}],

@@ -112,7 +112,7 @@ def test_the_constants_are_the_compiled_scenes():
 
     from studio.design.design import Person
     from studio.design.task import get_task
-    from studio.evaluate.comfort import arm_length
+    from studio.evaluate.comfort_measures import arm_length
     from studio.sim.scene import ARM_FORWARD, scene_for
 
     task = get_task("three")

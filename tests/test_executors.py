@@ -24,7 +24,7 @@ import pytest
 from apphelpers import alive, wait_for
 
 from studio.errors import StudioError
-from studio.evaluate.bench_hooks import noop, planner_trial
+from studio.evaluate.evaluate_bench import noop, planner_trial
 from studio.evaluate.executors import (
     ClusterUnreachable,
     Executor,
@@ -143,7 +143,7 @@ def test_executor_flags_parse_and_refuse_with_one_line(capsys):
 
 
 def test_importing_studio_never_imports_ray():
-    code = ("import sys, studio.cli, studio.evaluate.executors, studio.evaluate.bench_hooks, "
+    code = ("import sys, studio.cli, studio.evaluate.executors, studio.evaluate.evaluate_bench, "
             "studio.evaluate.ray_cluster; print('ray' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          cwd=ROOT, timeout=120)

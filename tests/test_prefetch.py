@@ -12,7 +12,6 @@ from pathlib import Path
 import pytest
 from apphelpers import wait_for
 
-from studio.app.bench_hooks import drag_walk
 from studio.app.editing import default_layout, nearby_layouts
 from studio.app.service import (
     BlockCache,
@@ -22,6 +21,7 @@ from studio.app.service import (
     prefetch_jobs,
     prefetch_layouts,
 )
+from studio.app.studio_bench import drag_walk
 from studio.design.design import builtin_design, load_design
 from studio.design.space import LayoutSpace
 from studio.design.task import get_task

@@ -116,7 +116,7 @@ def test_exhaustive_front_is_the_non_dominated_set_of_every_layout(small, tmp_pa
         assert x["objectives"] == ["effort", "time", "neck"] and front
         # Every feasible layout, scored again here by evaluate: the front is its
         # non-dominated set, with evaluate's effort and time.
-        from studio.evaluate.comfort import measures
+        from studio.evaluate.comfort_measures import measures
         rows = {}
         for lay in LayoutSpace(small).enumerate():
             ev = evaluate(lay, small, trials=1, seed=0)
@@ -315,7 +315,7 @@ def test_the_jobs_tab_plots_a_front_and_loads_a_point(tmp_path):
     from apphelpers import start_studio, wait_for
 
     from studio.app.jobs import design_config
-    from studio.app.tabs.jobs import front_figure
+    from studio.app.tabs.jobs_tab import front_figure
     from studio.design.design import builtin_design
 
     a = start_studio(tmp_path / "sessions")
@@ -377,7 +377,7 @@ def test_the_ui_agent_minimizes_the_weighted_sum_and_scores_its_policy_by_it(sma
 
 def test_a_populations_front_carries_the_population_measures_and_the_placement(tmp_path):
     from studio.design.design import load_design
-    from studio.evaluate.comfort import population_measures
+    from studio.evaluate.comfort_measures import population_measures
     from studio.evaluate.population import evaluate_population
 
     d = load_design(ROOT / "docs" / "designs" / "panel-placement.toml").at({"up": -0.2})

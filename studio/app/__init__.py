@@ -4,12 +4,14 @@ The page (``server`` wires it, ``tabs/`` draws it; only these and ``view``, ``up
 and ``browser_fixes`` import viser):
 
 - ``server``: ``StudioApp`` (shared state, lock, store, workers, scene) and ``serve()``.
-- ``tabs/``: one module per tab of the page: ``layout``, ``design``, ``replay``, ``jobs``,
-  ``compare``, ``sessions`` (``tabs/__init__.py``: how to add a tab); ``tabs/people``:
-  the Layout tab's People folder.
+- ``tabs/``: one module per tab of the page: ``layout_tab``, ``design_tab``,
+  ``replay_tab``, ``jobs_tab``, ``compare_tab``, ``sessions_tab`` (``tabs/__init__.py``:
+  how to add a tab); ``tabs/people_folder`` and ``tabs/placement_folder``: the Layout
+  tab's People and Placement folders.
 - ``view``: the viser scene (the selected person's arm, the design's canvas with
   numbered cells, forbidden cells shaded, buttons with names and sizes, muscles).
-- ``figures``: the plotly figures (heatmap, C_eff(t), box plot).
+- ``plots``: the studio's plotly figures (heatmap, C_eff(t), strength left); the box
+  plot is the report's (``studio.evaluate.result_plots``).
 
 The core the tabs draw on (pure Python or numpy/MuJoCo, testable without a browser):
 
@@ -19,8 +21,8 @@ The core the tabs draw on (pure Python or numpy/MuJoCo, testable without a brows
 - ``scenes``: the scenes of the designs worked on (the last few kept).
 - ``editing``: layout edits (move, refuse by the design's constraints, snap, undo).
 - ``arm``: what to draw from the MuJoCo scene (bone meshes per body, tendon paths).
-- ``replay``: a rollout turned into frames and muscle colours.
-- ``people``: the design's people chosen, added and removed (validated by the design's
+- ``trial_replay``: a rollout turned into frames and muscle colours.
+- ``people_form``: the design's people chosen, added and removed (validated by the design's
   reader), and the population's F as markdown.
 - ``service``: the evaluation worker (layout change -> every person's F, F_i and a
   replayable rollout).
@@ -32,6 +34,6 @@ The core the tabs draw on (pure Python or numpy/MuJoCo, testable without a brows
   client (and the page's tab changes told to the server).
 - ``studio.glossary`` (outside the app: no MuJoCo, the CLI reads it too): each term and
   muscle code in a sentence, each figure's unit and direction.
-- ``bench_hooks``: server-side latencies for ``python -m studio bench``;
+- ``studio_bench``: server-side latencies for ``python -m studio bench``;
   ``screenshots``: the README's screenshots.
 """

@@ -1,6 +1,6 @@
 """Background jobs: optimizations, comparisons and reports in spawned processes, kept in the store.
 
-(The Jobs tab that starts and shows them is ``studio/app/tabs/jobs.py``; the Compare tab
+(The Jobs tab that starts and shows them is ``studio/app/tabs/jobs_tab.py``; the Compare tab
 starts comparisons and reports.) Every job works on a design: its config carries the
 design's data (``design``, the keys of a design file) and ``design_hash``, and the design
 is kept in the store's designs table when the job starts. A design with several people is

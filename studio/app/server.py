@@ -50,7 +50,7 @@ class StudioApp:
         from studio.app.service import BlockCache, Worker, quiet_stdout
         from studio.app.state import StudioState
         from studio.app.tabs import Tabs
-        from studio.app.tabs.placement import placed
+        from studio.app.tabs.placement_folder import placed
         from studio.app.view import DEFAULT_VIEW, VIEWS, setup_lighting
         from studio.evaluate.store import Store
 

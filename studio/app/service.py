@@ -35,7 +35,7 @@ from dataclasses import dataclass
 from typing import Callable
 
 from studio.app.editing import nearby_layouts
-from studio.app.replay import Replay
+from studio.app.trial_replay import Replay
 from studio.design.design import Design, Person
 from studio.design.geometry import Layout
 from studio.design.task import Task, get_task

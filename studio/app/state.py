@@ -32,7 +32,7 @@ from dataclasses import dataclass, field
 
 from studio.app.designform import Draft
 from studio.app.editing import History, default_layout
-from studio.app.replay import Replay
+from studio.app.trial_replay import Replay
 from studio.design.design import Design, builtin_design
 from studio.design.geometry import Layout
 from studio.evaluate.evaluation import CellCost, Evaluation
@@ -73,7 +73,7 @@ class StudioState:
     draft: Draft = field(default_factory=lambda: Draft.of(_method_three()))
     design_error: str = ""               # why the draft is not a design ("" when it is)
     # A design whose [canvas] has ranges: ``design`` is it at the chosen placement
-    # (``tabs/placement.py``) and ``draft`` is of it, ranges and all; None for a fixed canvas.
+    # (``tabs/placement_folder.py``) and ``draft`` is of it, ranges and all; None for a fixed canvas.
     ranged: Design | None = None
     show_placement_map: bool = False
     placement_map: object = None         # studio.evaluate.placement.PlacementMap of the layout

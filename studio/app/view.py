@@ -39,7 +39,7 @@ import numpy as np
 
 from studio.app.arm import ArmDrawing, Pose
 from studio.app.editing import ray_canvas_uv
-from studio.app.replay import colormap
+from studio.app.trial_replay import colormap
 from studio.design.design import Design
 from studio.design.geometry import CANVAS as METHOD_CANVAS
 from studio.design.geometry import Layout

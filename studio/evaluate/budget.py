@@ -21,7 +21,7 @@ max_time        the task's completion time, seconds (share-weighted    value <= 
                 mean over people of the mean over trials)
 max_neck_       the largest excess of the head pitch or yaw needed     value <= limit
 excess          to look at a button over its comfortable range,
-                degrees (``studio.evaluate.comfort``)
+                degrees (``studio.evaluate.comfort_measures``)
 ==============  =====================================================  ==================
 
 ``margin`` is always value - limit. F is the sum of C_eff over a trial (3CC-r). Every
@@ -202,8 +202,8 @@ class CheckResult:
 
     @property
     def measures(self) -> dict:
-        """The layout's time, neck and reach (``studio.evaluate.comfort``), the population's."""
-        from studio.evaluate.comfort import population_measures
+        """The layout's time, neck and reach (``studio.evaluate.comfort_measures``), the population's."""
+        from studio.evaluate.comfort_measures import population_measures
 
         return population_measures(self.layout, self.design.canvas)[0]
 
@@ -282,7 +282,7 @@ def judge(layout: Population, baseline: Population | None, budgets: Budgets,
 def _measure_budgets(layout: Population, budgets: Budgets, canvas) -> list[BudgetResult]:
     """max_time (population's completion time) and max_neck_excess (the layout's)."""
     from studio.design.geometry import CANVAS
-    from studio.evaluate.comfort import population_measures
+    from studio.evaluate.comfort_measures import population_measures
 
     m, _ = population_measures(layout, canvas if canvas is not None else CANVAS)
     out = []

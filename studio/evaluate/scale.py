@@ -95,7 +95,7 @@ def measure(design_path: str = "docs/designs/settings-panel.toml", chunks: int =
     workers, and the medians are kept, so load that comes and goes on this shared
     machine weighs on both alike.
     """
-    from studio.evaluate.bench_hooks import executor_overhead
+    from studio.evaluate.evaluate_bench import executor_overhead
     from studio.evaluate.executors import RayExecutor
     from studio.evaluate.ray_cluster import LocalCluster
 

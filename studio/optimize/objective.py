@@ -438,10 +438,10 @@ class Objective:
     def comfort(self, layout: Sequence[int]) -> tuple[float, float]:
         """(neck excess, degrees; reach excess, fraction of arm length) of a layout: the
         largest over its buttons and the design's people (pure geometry, as
-        ``studio.evaluate.comfort``)."""
+        ``studio.evaluate.comfort_measures``)."""
         layout = tuple(int(c) for c in layout)
         if layout not in self._comfort:
-            from studio.evaluate.comfort import button_measures
+            from studio.evaluate.comfort_measures import button_measures
             people = list(self.design.people) if self.design is not None else [None]
             rows = [b for p in people for b in button_measures(self.task.canvas, layout, p)]
             self._comfort[layout] = (max(b["neck_excess_deg"] for b in rows),

@@ -1,14 +1,15 @@
 """The tabs of the studio's page, one module each, over the shared ``StudioApp``.
 
-- ``layout``:   move buttons, F and each F_i, the people (``people``: its People
-                folder), cost map, candidates from jobs
-- ``design``:   edit the design (canvas, buttons, task, constraints), open and save files
-- ``replay``:   the simulated user on the current layout in 3D, heatmap and C_eff(t)
-- ``jobs``:     optimization jobs (and the comparisons' progress)
-- ``compare``:  saved layouts over paired trials, and the report to download
-- ``sessions``: save, load, rename, delete, export and import layouts
+- ``layout_tab``:   move buttons, F and each F_i, the people (``people_folder``: its
+                    People folder; ``placement_folder``: where the panel floats), cost
+                    map, candidates from jobs
+- ``design_tab``:   edit the design (canvas, buttons, task, constraints), open and save files
+- ``replay_tab``:   the simulated user on the current layout in 3D, heatmap and C_eff(t)
+- ``jobs_tab``:     optimization jobs (and the comparisons' progress)
+- ``compare_tab``:  saved layouts over paired trials, and the report to download
+- ``sessions_tab``: save, load, rename, delete, export and import layouts
 
-Every tab is a ``base.Tab``. To add one: write ``tabs/<name>.py`` with a ``Tab``
+Every tab is a ``tab.Tab``. To add one: write ``tabs/<name>_tab.py`` with a ``Tab``
 subclass (its ``title``, ``icon``, ``build(gui)`` and the hooks it needs) and add one
 line to ``Tabs.__init__`` below, where it belongs in the page's order. Tabs reach each
 other as ``app.tabs.<name>``.
@@ -19,13 +20,13 @@ from __future__ import annotations
 from typing import Iterator
 
 from studio.app import browser_fixes
-from studio.app.tabs.base import Tab
-from studio.app.tabs.compare import CompareTab
-from studio.app.tabs.design import DesignTab
-from studio.app.tabs.jobs import JobsTab
-from studio.app.tabs.layout import LayoutTab
-from studio.app.tabs.replay import ReplayTab
-from studio.app.tabs.sessions import SessionsTab
+from studio.app.tabs.compare_tab import CompareTab
+from studio.app.tabs.design_tab import DesignTab
+from studio.app.tabs.jobs_tab import JobsTab
+from studio.app.tabs.layout_tab import LayoutTab
+from studio.app.tabs.replay_tab import ReplayTab
+from studio.app.tabs.sessions_tab import SessionsTab
+from studio.app.tabs.tab import Tab
 from studio.glossary import glossary_markdown
 
 

@@ -27,8 +27,8 @@ import viser
 from studio.app.designfile import design_text, file_name, read_design
 from studio.app.designform import CANVAS_KEYS, RANGE_PARTS, Draft, form_words
 from studio.app.download import offer, where
-from studio.app.tabs.base import Tab
-from studio.app.tabs.layout import error_markdown
+from studio.app.tabs.layout_tab import error_markdown
+from studio.app.tabs.tab import Tab
 from studio.app.upload import CheckedUpload
 from studio.design.design import (
     BUILTIN,

@@ -20,12 +20,12 @@ from pathlib import Path
 import viser
 
 from studio.app.download import offer, where
-from studio.app.figures import PLOT_CONFIG, TOOLBAR_PX, empty_figure
 from studio.app.jobs import config_design, config_design_name, design_config
-from studio.app.tabs.base import Tab
-from studio.app.tabs.layout import error_markdown
+from studio.app.plots import PLOT_CONFIG, TOOLBAR_PX, empty_figure
+from studio.app.tabs.layout_tab import error_markdown
+from studio.app.tabs.tab import Tab
 from studio.errors import StudioError
-from studio.evaluate.figures import comparison_box_figure
+from studio.evaluate.result_plots import comparison_box_figure
 from studio.evaluate.store import Job, StoreError
 from studio.glossary import COMPARABLE, DIRECTION, figure_note
 

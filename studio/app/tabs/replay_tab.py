@@ -26,17 +26,17 @@ import traceback
 
 import viser
 
-from studio.app.endurance import endurance_lines, strength_now
-from studio.app.figures import (
+from studio.app.endurance_markdown import endurance_lines, strength_now
+from studio.app.plots import (
     PLOT_CONFIG,
     effort_figure,
     empty_figure,
     heatmap_figure,
     strength_figure,
 )
-from studio.app.replay import LONG_DEFAULT, QUANTITIES, SHORT_DEFAULT, Replay, legend_css
 from studio.app.service import compute
-from studio.app.tabs.base import Tab
+from studio.app.tabs.tab import Tab
+from studio.app.trial_replay import LONG_DEFAULT, QUANTITIES, SHORT_DEFAULT, Replay, legend_css
 from studio.glossary import figure_note
 
 #: Replay seconds per wall second; 5x and up are time-lapses of a long task (60x: a

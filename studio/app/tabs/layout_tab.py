@@ -8,7 +8,7 @@ effort (one planner trial of the design's task, ``service.compute``), whose resu
 feeds the Replay tab. A drop the design's constraints do not allow is refused with the
 constraint's line (``LayoutSpace.why_infeasible``); a pinned button's picker is locked.
 Every person of the design is evaluated (``service.compute_people``); the People folder
-(``tabs/people.py``) chooses whose F, replay, arm and cost map are shown.
+(``tabs/people_folder.py``) chooses whose F, replay, arm and cost map are shown.
 """
 
 from __future__ import annotations
@@ -17,20 +17,20 @@ import viser
 
 from studio.app.designform import Draft
 from studio.app.editing import DropRefused, cell_at, layout_for_design, move_button
-from studio.app.endurance import F_UNIT, endurance_lines
-from studio.app.replay import legend_css
+from studio.app.endurance_markdown import F_UNIT, endurance_lines
 from studio.app.service import PeopleResult, Result, compute_people, prefetch_jobs
 from studio.app.state import Candidate
-from studio.app.tabs.base import Tab
-from studio.app.tabs.people import PeopleFolder
-from studio.app.tabs.placement import PlacementFolder, placed
+from studio.app.tabs.people_folder import PeopleFolder
+from studio.app.tabs.placement_folder import PlacementFolder, placed
+from studio.app.tabs.tab import Tab
+from studio.app.trial_replay import legend_css
 from studio.app.view import VIEWS
 from studio.design.comfort import NECK_SOURCE, REACH_SOURCE
 from studio.design.design import MAX_BUTTONS, Design
 from studio.design.geometry import Layout
 from studio.design.space import LayoutSpace
 from studio.errors import StudioError
-from studio.evaluate.comfort import button_measures, measures
+from studio.evaluate.comfort_measures import button_measures, measures
 from studio.evaluate.evaluation import costmap, costmap_task
 from studio.evaluate.population import body_of
 from studio.evaluate.store import Job
@@ -479,7 +479,7 @@ def effort_markdown(out: Result, person: str | None = None) -> str:
 
 
 def measures_markdown(out: Result, design: Design, person=None, who: str | None = None) -> str:
-    """The measures beside F for the selected person (``studio.evaluate.comfort``): the
+    """The measures beside F for the selected person (``studio.evaluate.comfort_measures``): the
     completion time of the trial, the neck excess and the reach excess, each with its unit
     and direction, then per button its neck pitch and yaw, their excess and its reach."""
     ev = out.evaluation

@@ -18,7 +18,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from studio.app.designform import number
-from studio.app.endurance import F_UNIT
+from studio.app.endurance_markdown import F_UNIT
 from studio.design.design import Design, DesignError, Person, design_from_data
 from studio.evaluate.endurance_words import (
     ENDURANCE_UNIT,

@@ -23,8 +23,8 @@ import viser
 from studio.app.download import offer, where
 from studio.app.sessions import ImportRefused, export_text, parse_layout
 from studio.app.state import PendingSave
-from studio.app.tabs.base import Tab
-from studio.app.tabs.layout import error_markdown
+from studio.app.tabs.layout_tab import error_markdown
+from studio.app.tabs.tab import Tab
 from studio.app.upload import CheckedUpload
 from studio.design.geometry import Layout
 from studio.errors import StudioError

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from studio.app.replay import Replay, bin_size, binned
+from studio.app.trial_replay import Replay, bin_size, binned
 from studio.evaluate.endurance_words import STRENGTH_UNIT, minutes_text
 from studio.glossary import muscle_label
 from studio.sim.fatigue_sets import REGIONS

@@ -30,8 +30,8 @@ import numpy as np
 
 from studio.app.arm import get_drawing
 from studio.app.editing import default_layout, nearby_layouts
-from studio.app.replay import QUANTITIES, Replay
 from studio.app.service import BlockCache, Worker, compute_people, prefetch_jobs, quiet_stdout
+from studio.app.trial_replay import QUANTITIES, Replay
 from studio.design.design import Design, builtin_design, load_design
 from studio.design.geometry import Layout
 from studio.design.space import LayoutSpace

@@ -4,7 +4,7 @@ objective, and each person's F beside the population figure.
 It sits in the Layout tab, not a tab of its own, because what it changes is shown there:
 the editor's F (the selected person's), the 3D view (their arm: side and length) and the
 cost-map overlay (theirs); a separate tab would hide all three while choosing. Adding or
-removing a person makes a new design (``studio.app.people``: validated by the design's
+removing a person makes a new design (``studio.app.people_form``: validated by the design's
 own reader, a bad value refused with its one line and nothing changed) that the Layout
 tab's ``set_design`` takes, as a Design-tab edit. The objective (mean | worst) is the
 session's: the population figure here, and what the Jobs tab optimizes and the Compare
@@ -14,7 +14,7 @@ tab reports.
 from __future__ import annotations
 
 from studio.app.designform import form_words
-from studio.app.people import (
+from studio.app.people_form import (
     ARMS,
     SEXES,
     NewPerson,

@@ -16,7 +16,6 @@ import traceback
 
 import viser
 
-from studio.app.figures import PLOT_CONFIG
 from studio.app.jobs import (
     FINAL,
     config_design,
@@ -25,7 +24,8 @@ from studio.app.jobs import (
     elapsed_s,
     job_methods,
 )
-from studio.app.tabs.base import Tab
+from studio.app.plots import PLOT_CONFIG
+from studio.app.tabs.tab import Tab
 from studio.design.design import Design
 from studio.errors import StudioError
 from studio.evaluate.store import Job
