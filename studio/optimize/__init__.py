@@ -145,8 +145,6 @@ def config_design(config: OptimizeConfig) -> Design:
 def check_config(config: OptimizeConfig) -> Design:
     """Refuse a bad config before any work (one clear message naming the value); returns
     the config's design."""
-    from studio.design.space import LayoutSpace
-
     if config.method not in METHODS + EXTRA_METHODS + FRONT_ONLY_METHODS:
         raise OptimizeError(f"unknown method {config.method!r}; expected one of "
                             f"{', '.join(METHODS + EXTRA_METHODS + FRONT_ONLY_METHODS)}")
@@ -154,8 +152,12 @@ def check_config(config: OptimizeConfig) -> Design:
         raise OptimizeError(f"--method {config.method} finds a Pareto front; expected "
                             "--objectives with two or more of effort,time,neck,reach")
     design = config_design(config)
+    from studio.optimize.joint import has_ranges
+    if has_ranges(design):
+        _check_joint(config, design)
     if config.method == "exhaustive":
-        refusal = LayoutSpace(design).exhaustive_refusal()
+        from studio.optimize.joint import space_of
+        refusal = space_of(design).exhaustive_refusal()
         if refusal is not None:
             raise OptimizeError(refusal)
     for name in ("budget", "trials", "batch"):
@@ -184,6 +186,26 @@ def check_config(config: OptimizeConfig) -> Design:
 
 #: The methods that return a Pareto front with ``objectives`` (nsga2 only that).
 FRONT_METHODS = ("exhaustive", "bo", "nsga2")
+
+
+#: Methods that search one placement only: on a design with [canvas] ranges they need
+#: --placement (the UI agent's PPO policy acts on cells; a placement is no cell).
+SINGLE_PLACEMENT_METHODS = ("rl",)
+
+
+def _check_joint(config: OptimizeConfig, design: Design) -> None:
+    """A design with [canvas] ranges: every method searches placements x layouts, except
+    those that cannot (``SINGLE_PLACEMENT_METHODS``), and never with fresh seeds."""
+    n = len(design.placements())
+    example = ",".join(f"{k}={v:g}" for k, v in design.default_placement.items())
+    if config.method in SINGLE_PLACEMENT_METHODS:
+        raise OptimizeError(f"--method {config.method} searches layouts at one placement, and "
+                            f"design {design.name!r} leaves {n} placements open; give "
+                            f"--placement (e.g. --placement {example})")
+    if config.fresh_seeds:
+        raise OptimizeError(f"--fresh-seeds over design {design.name!r}'s {n} placements is "
+                            f"not supported; give --placement (e.g. --placement {example}) or "
+                            "drop --fresh-seeds")
 
 
 def _check_tradeoffs(config: OptimizeConfig) -> None:
@@ -233,11 +255,14 @@ def run_optimization(config: OptimizeConfig, progress=None, cancel=None,
         opt = NSGA2(tuple(config.objectives))
     else:
         opt = get_optimizer(config.method)
-    objective = Objective(design, user=config.user, trials=config.trials, seed=config.seed,
-                          store=store, progress=progress, cancel=cancel,
-                          fresh_seeds=config.fresh_seeds, objective=config.objective,
-                          executor=executor, effort_model=config.effort,
-                          weights=_weights(config))
+    from studio.optimize.joint import JointObjective, has_ranges
+    # A design with [canvas] ranges: placements x layouts, one Objective per placement.
+    objective = (JointObjective if has_ranges(design) else Objective)(
+        design, user=config.user, trials=config.trials, seed=config.seed,
+        store=store, progress=progress, cancel=cancel,
+        fresh_seeds=config.fresh_seeds, objective=config.objective,
+        executor=executor, effort_model=config.effort,
+        weights=_weights(config))
     if config.objectives is not None and config.method in ("bo", "nsga2"):
         opt.measures = objective.measures
     layouts = objective.space
@@ -286,8 +311,18 @@ def run_optimization(config: OptimizeConfig, progress=None, cancel=None,
     if config.objectives is not None:
         from studio.optimize.fronts import front_extra
         extra.update(front_extra(objective, tuple(config.objectives), config.effort, store))
+    best_layout = objective.best_layout
+    if isinstance(objective, JointObjective):
+        # The best candidate's layout, and its placement beside it.
+        extra["placements"] = objective.space.n_placements
+        extra["layouts_per_placement"] = objective.space.layouts.count()
+        extra["placements_searched"] = len({c[0] for c in objective.cache})
+        if best_layout is not None:
+            best_layout, extra["placement"] = objective.split(best_layout)
+    elif design.placement:              # a design placed by --placement: where it stood
+        extra["placement"] = design.placement
     return OptimizeResult(
-        method=config.method, best_layout=objective.best_layout,
+        method=config.method, best_layout=best_layout,
         best_effort=sign * objective.best_effort,
         evaluations=objective.evaluations, wall_s=time.perf_counter() - t0,
         history=tuple(sign * h for h in objective.history), cancelled=bool(cancelled),
@@ -360,8 +395,10 @@ def cli_optimize(args) -> tuple[dict, str]:
             payload = {**result.to_json(), "design": design.ident()}
             text = describe(result, design.button_names)
             if len(design.people) > 1 and result.best_layout is not None:
-                # Every person on the best layout, on the run's trial seeds (stored: free).
-                pop = evaluate_population(result.best_layout, design, config.user,
+                # Every person on the best layout, on the run's trial seeds (stored: free),
+                # at the best placement where the run searched placements.
+                placed = design.at(result.extra["placement"]) if design.ranges else design
+                pop = evaluate_population(result.best_layout, placed, config.user,
                                           config.trials, config.seed, store=store,
                                           executor=executor)
                 payload.update(pop.summary_json(config.objective))
@@ -403,10 +440,14 @@ def named_layout(cells, button_names=None) -> str:
 
 def describe(result: OptimizeResult, button_names=None) -> str:
     """A few readable lines about a result (button_names: the design's, in layout order)."""
+    from studio.optimize.joint import placement_text
     x = result.extra
     design = x.get("design") or {}
     head = (f"{result.method}: design {design.get('name', '?')!r} ({x.get('buttons', '?')} "
-            f"buttons, {x.get('feasible_layouts', 0):,} feasible layouts), "
+            f"buttons, {x.get('feasible_layouts', 0):,} feasible "
+            + (f"placement and layout pairs: {x['placements']:,} placements x "
+               f"{x['layouts_per_placement']:,} layouts" if "placements" in x else "layouts")
+            + "), "
             f"{x.get('user', '?')} user, {count(x.get('trials', 1), 'trial')} per layout, "
             f"seed {x.get('seed', 0)}")
     if result.best_layout is None:
@@ -418,7 +459,13 @@ def describe(result: OptimizeResult, button_names=None) -> str:
              + (f"weighted sum {result.best_effort:.4f} (lower is better)" if "weights" in x
                 else ("F" if x.get("effort", "3cc-r") in ("3cc-r", "ce") else "")
                 + f" = {result.best_effort:.4f} ({measure_words(x.get('effort', '3cc-r'))})"),
-             f"{count(result.evaluations, 'evaluation')} (distinct layouts): "
+             *([f"at placement {placement_text(x['placement'])}"
+                + (f" (the best of {x['placements']:,} placements x "
+                   f"{x['layouts_per_placement']:,} layouts searched together)"
+                   if "placements" in x else " (--placement)")]
+               if x.get("placement") else []),
+             f"{count(result.evaluations, 'evaluation')} (distinct "
+             + ("placement and layout pairs" if "placements" in x else "layouts") + "): "
              f"{result.evaluations - hits:,} simulated, {hits:,} read from the store; "
              f"{result.wall_s:.1f} s wall (simulation {x.get('simulation_s', 0.0):.1f} s)"]
     if "weights" in x:

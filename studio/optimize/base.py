@@ -32,7 +32,9 @@ class SearchSpace:
     """What a method may know about the problem (never the objective's values).
 
     design: the Design; layouts: its feasible layouts (``LayoutSpace``: every method
-    proposes only these, or, BO, a layout with a repeated cell). task, user, trials,
+    proposes only these, or, BO, a layout with a repeated cell), or for a design with
+    [canvas] ranges its placements x layouts (``joint.JointSpace``, the same interface
+    over candidates ``(slot, *cells)``: a method searches the slot as one more position). task, user, trials,
     seed: what an evaluation means (a heuristic may run its own cost map with them).
     frequencies: the share of a trial's presses that go to each button (pi_i).
     """
@@ -50,6 +52,23 @@ class SearchSpace:
         return self.design.n_buttons
 
     @property
+    def joint(self) -> bool:
+        """The layouts are placements x layouts (``joint.JointSpace``: candidates
+        ``(slot, *cells)``, the placement slot first)."""
+        return hasattr(self.layouts, "n_placements")
+
+    @property
+    def n_positions(self) -> int:
+        """Entries of a candidate: the buttons, plus the placement slot in a joint space."""
+        return self.n_buttons + (1 if self.joint else 0)
+
+    def position_name(self, position: int) -> str:
+        """'button_1' ... (by layout position); 'placement' for a joint space's slot."""
+        if self.joint:
+            return "placement" if position == 0 else f"button_{position}"
+        return f"button_{position + 1}"
+
+    @property
     def n_cells(self) -> int:
         return self.design.n_cells
 
@@ -58,7 +77,8 @@ class SearchSpace:
         return self.design.canvas
 
     def options(self, button: int) -> tuple[int, ...]:
-        """The cells a method may choose for ``button`` (``LayoutSpace.usable``)."""
+        """The cells a method may choose for ``button`` (``LayoutSpace.usable``); in a
+        joint space, for candidate position ``button`` (0: the placement slots)."""
         return self.layouts.usable(button)
 
     @property

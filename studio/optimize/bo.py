@@ -84,9 +84,10 @@ class AxBO(Optimizer):
         from ax.api.client import Client
         from ax.api.configs import ChoiceParameterConfig, RangeParameterConfig
 
-        self.options = [space.options(b) for b in range(space.n_buttons)]
+        self.options = [space.options(b) for b in range(space.n_positions)]
         # One parameter per button with a choice; a button with one usable cell is fixed.
-        self.names = {b: f"button_{b + 1}" for b in range(space.n_buttons)
+        # A joint space's placement slot is one more integer parameter ("placement").
+        self.names = {b: space.position_name(b) for b in range(space.n_positions)
                       if len(self.options[b]) > 1}
         if not self.names:
             from studio.optimize.errors import OptimizeError

@@ -8,7 +8,9 @@ asked for). The front's hypervolume is measured against a reference point
 (``pareto.REFERENCE_RULE``) taken from the exhaustive front where one is at hand: the
 run's own when it is the exhaustive search, else the exhaustive front read from the
 store when every feasible layout's trials are there (nothing is simulated for it);
-otherwise from the run's own front, and the result says which.
+otherwise from the run's own front, and the result says which. On a design whose
+[canvas] has ranges the front is over placements x layouts (``joint.py``): each entry
+carries its own placement.
 """
 
 from __future__ import annotations
@@ -41,10 +43,12 @@ def front_of(objective, scores, objectives: tuple[str, ...], effort_model: str) 
     rows = sorted(front_rows(objective, scores, objectives), key=lambda r: (r[0], r[2]))
     keep = non_dominated([r[0] for r in rows])
     sign = cost_sign(effort_model)
-    placement = objective.design.placement if objective.design is not None else {}
+    fixed = objective.design.placement if objective.design is not None else {}
+    split = getattr(objective, "split", None)       # a joint objective's (layout, placement)
     out = []
     for i in keep:
         vec, m, layout = rows[i]
+        layout, placement = split(layout) if split is not None else (layout, fixed)
         out.append({"layout": list(layout), "placement": dict(placement),
                     "measures": {"effort": sign * m["effort"], "time_s": m["time"],
                                  "neck_excess_deg": m["neck"], "reach_excess": m["reach"]},
@@ -55,6 +59,8 @@ def front_of(objective, scores, objectives: tuple[str, ...], effort_model: str) 
 def exhaustive_scores_from_store(objective, store):
     """Every feasible layout's score read from the store, or None when any is missing (or
     the space is too large, or a population: those are not read here)."""
+    if hasattr(objective, "stored_exhaustive"):     # placements x layouts (joint.py)
+        return objective.stored_exhaustive(store)
     space = objective.space
     if store is None or space is None or objective.population or objective.fresh_seeds:
         return None
@@ -119,9 +125,13 @@ def front_lines(extra: dict, button_names=None) -> list[str]:
     front = extra["front"]
     lines = [f"Pareto front of {', '.join(objectives)} (all lower is better): "
              f"{len(front)} non-dominated layout{'s' if len(front) != 1 else ''}"]
+    joint = extra.get("placements") is not None
     for p in front:
         m = p["measures"]
-        lines.append(f"  {_named(p['layout'], button_names)}: effort {m['effort']:.4f}, "
+        at = ""
+        if joint:
+            at = " at " + ", ".join(f"{k} {v:g}" for k, v in p["placement"].items())
+        lines.append(f"  {_named(p['layout'], button_names)}{at}: effort {m['effort']:.4f}, "
                      f"time {m['time_s']:.2f} s, neck excess {m['neck_excess_deg']:.1f} "
                      f"degrees, reach excess {m['reach_excess']:.3f} of arm length")
     hv = extra.get("hypervolume")

@@ -15,6 +15,11 @@
    buttons of frequency x cell cost change); take the first that lowers F. At a local
    optimum, perturb the best layout by 2-4 random moves within the allowed cells and
    descend again (iterated local search), until the budget is spent.
+
+On a design with [canvas] ranges (``joint.JointSpace``) the search starts at the default
+placement, with the cost map of that placement, and moving the panel to another
+placement (the same cells) is one more move of the neighbourhood (with no estimate from
+the map, so it is tried among the moves the map rates neutral).
 """
 
 from __future__ import annotations
@@ -36,15 +41,21 @@ class FrequencyHeuristic(Optimizer):
         super().configure(space, budget, seed)
         from studio.evaluate.evaluation import costmap
         self.rng = np.random.default_rng([seed, 0xC057])
-        cells = costmap(space.user, trials=space.trials, seed=space.seed, design=space.design)
+        # A joint space (placements x layouts): the cost map at the default placement, and
+        # the placement slot is one more position whose moves the map does not estimate.
+        self.k = 1 if space.joint else 0
+        design = space.layouts.default_design if space.joint else space.design
+        cells = costmap(space.user, trials=space.trials, seed=space.seed, design=design)
         worst = max(c.effort_mean for c in cells if c.effort_mean is not None)
         # A cell no trial could press from rest costs more than any cell that was.
         self.cost = np.array([c.effort_mean if c.effort_mean is not None else 10 * worst
                               for c in cells])
+        if self.k:                  # slots n_cells ... : no estimate (0) for a placement move
+            self.cost = np.concatenate([self.cost, np.zeros(space.layouts.n_placements)])
         self.costmap_rollouts = len(cells) * space.trials
         freq = np.asarray(space.frequencies)
-        self.freq = freq
-        self.options = [space.options(b) for b in range(space.n_buttons)]
+        self.freq = np.concatenate([np.zeros(self.k), freq])
+        self.options = [space.options(b) for b in range(space.n_positions)]
         self.start = self._assign()
         self.current: tuple[int, ...] | None = None
         self.current_effort = float("inf")
@@ -57,17 +68,21 @@ class FrequencyHeuristic(Optimizer):
 
     def _assign(self) -> tuple[int, ...]:
         """Pinned buttons first, then by use: each takes its cheapest free usable cell."""
-        n = self.space.n_buttons
-        by_use = np.argsort(-self.freq, kind="stable")
-        by_cost = [int(c) for c in np.argsort(self.cost, kind="stable")]
-        order = [b for b in by_use if len(self.options[b]) == 1] + \
-            [b for b in by_use if len(self.options[b]) > 1]
+        n, k = self.space.n_buttons, self.k
+        layouts = self.space.layouts.layouts if k else self.space.layouts
+        options = self.options[k:]
+        by_use = np.argsort(-self.freq[k:], kind="stable")
+        by_cost = [int(c) for c in np.argsort(self.cost[:self.space.n_cells], kind="stable")]
+        order = [b for b in by_use if len(options[b]) == 1] + \
+            [b for b in by_use if len(options[b]) > 1]
         start: list[int | None] = [None] * n
         for b in order:
-            allowed = set(self.options[b])
+            allowed = set(options[b])
             start[int(b)] = next((c for c in by_cost if c in allowed and c not in start), None)
-        if None in start or not self.space.layouts.is_feasible(start):
-            return self.space.layouts.repair(start)
+        if None in start or not layouts.is_feasible(start):
+            start = list(layouts.repair(start))
+        if k:                       # at the default placement (the cost map's)
+            return self.space.layouts.join(self.space.layouts.default_index, start)
         return tuple(start)
 
     # -- neighbourhood ------------------------------------------------------------------

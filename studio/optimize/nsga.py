@@ -61,8 +61,9 @@ class NSGA2(Optimizer):
         from pymoo.operators.repair.rounding import RoundingRepair
         from pymoo.operators.sampling.rnd import IntegerRandomSampling
 
-        self.options = [space.options(b) for b in range(space.n_buttons)]
-        self.free = [b for b in range(space.n_buttons) if len(self.options[b]) > 1]
+        # One gene per position with a choice (a joint space's placement slot included).
+        self.options = [space.options(b) for b in range(space.n_positions)]
+        self.free = [b for b in range(space.n_positions) if len(self.options[b]) > 1]
         if not self.free:
             from studio.optimize.errors import OptimizeError
             raise OptimizeError(f"design {space.design.name!r} has one feasible layout; "
