@@ -1115,3 +1115,65 @@ def render_tradeoffs(d: dict) -> dict[str, str]:
 register(Section("tradeoffs", "optimize --objectives on method-three: the exhaustive Pareto "
                  "fronts and NSGA-II's hypervolume over three seeds", run_tradeoffs,
                  render_tradeoffs))
+
+
+# -- placement and layout searched together: the exhaustive front and NSGA-II (issue 18) ---
+
+JOINT_DESIGN = "docs/designs/placement-tradeoff.toml"
+
+
+def run_joint_tradeoffs(r: Runner) -> dict:
+    # The exhaustive search over every placement x layout first (it fills the shared
+    # store), then NSGA-II at its default budget on three method seeds reads from there.
+    args = ("optimize", "--design", JOINT_DESIGN, "--objectives", "effort,time")
+    exhaustive = r.studio(*args, "--method", "exhaustive", store="joint")
+    nsga2 = [r.studio(*args, "--method", "nsga2", "--method-seed", str(s), store="joint")
+             for s in TRADEOFF_SEEDS]
+    return {"band": TRADEOFF_BAND, "exhaustive": exhaustive, "nsga2": nsga2}
+
+
+def _placement_cell(p: dict) -> str:
+    return ", ".join(f"{k} {v:g} m" for k, v in p.items())
+
+
+def render_joint_tradeoffs(d: dict) -> dict[str, str]:
+    band, ex, runs = d["band"], d["exhaustive"], d["nsga2"]
+    front = ex["front"]
+    rows = ["| placement | layout | F (lower is better) | completion time, s |",
+            "| --- | --- | --- | --- |"]
+    for p in front:
+        m = p["measures"]
+        rows.append(f"| {_placement_cell(p['placement'])} | {','.join(map(str, p['layout']))} "
+                    f"| {fmt(m['effort'], 3)} | {m['time_s']:.2f} |")
+    ratios = [x["hypervolume_ratio"] for x in runs]
+    within = sum(q is not None and q >= 1 - band for q in ratios)
+    placements = {tuple(sorted(p["placement"].items())) for p in front}
+    ref = ", ".join(f"{k} {v:.4g}" for k, v in ex["hypervolume"]["reference_point"].items())
+    return {
+        "band": f"{100 * band:.0f} %",
+        "space": (f"{ex['placements']} placements x {ex['layouts_per_placement']} layouts = "
+                  f"{ex['feasible_layouts']:,} pairs"),
+        "count": (f"{len(front)} non-dominated designs (placement and layout) of "
+                  f"{ex['evaluations']:,}, at {len(placements)} different placement"
+                  f"{'s' if len(placements) != 1 else ''}"),
+        "front": "\n".join(rows),
+        "reference": f"({ref})",
+        "exhaustive_wall": f"{ex['wall_s']:.0f} s",
+        "best": (f"{','.join(map(str, ex['best_layout']))} at "
+                 f"{_placement_cell(ex['placement'])}, F {fmt(ex['best_effort'], 3)}"),
+        "nsga2": (", ".join(f"seed {x['method_seed']}: "
+                            + (f"{100 * q:.1f} %" if q is not None else "no ratio")
+                            + f" ({len(x['front'])} designs, {x['evaluations']:,} evaluations "
+                            f"over {x['placements_searched']} placements)"
+                            for x, q in zip(runs, ratios))
+                  + f"; {within} of {len(runs)} within {100 * band:.0f} % of the exhaustive "
+                  "front's"),
+        "verdict": ("met: all three seeds within it" if within == len(runs) else
+                    f"missed: {len(runs) - within} of {len(runs)} seeds fall short of it"),
+    }
+
+
+register(Section("joint_tradeoffs", "optimize --objectives effort,time on "
+                 "docs/designs/placement-tradeoff.toml: the exhaustive front over placements x "
+                 "layouts and NSGA-II's hypervolume on three seeds", run_joint_tradeoffs,
+                 render_joint_tradeoffs))
