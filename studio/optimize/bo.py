@@ -201,4 +201,8 @@ class AxBO(Optimizer):
         else:
             if best is not None:
                 out["ax_best_layout"], out["ax_best_effort"] = list(best[0]), best[1]
+                if self.space.joint:        # a candidate: its placement, then its layout
+                    p, layout = self.space.layouts.split(best[0])
+                    out["ax_best_layout"] = list(layout)
+                    out["ax_best_placement"] = self.space.layouts.placement(p)
         return out
