@@ -493,7 +493,9 @@ def describe(result: OptimizeResult, button_names=None) -> str:
             lines.append(f"trained policy's layout (its greedy action) "
                          f"{named_layout(x['policy_layout'], button_names)}: {f}")
     if result.method == "heuristic":
-        lines.append(f"start {named_layout(x['start_layout'], button_names)} from the cost "
+        at = (f" at placement {placement_text(x['start_placement'])}"
+              if x.get("start_placement") else "")
+        lines.append(f"start {named_layout(x['start_layout'], button_names)}{at} from the cost "
                      f"map ({count(x['costmap_rollouts'], 'single press', 'single presses')}), "
                      f"{count(x['restarts'], 'restart')}")
     if result.cancelled:

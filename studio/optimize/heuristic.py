@@ -160,6 +160,11 @@ class FrequencyHeuristic(Optimizer):
             self.queue = []                     # first improvement: move there
 
     def extra(self) -> dict:
-        return {"start_layout": list(self.start), "costmap_rollouts": self.costmap_rollouts,
+        start = {"start_layout": list(self.start)}
+        if self.k:                  # a joint candidate: its layout, and its placement apart
+            p, layout = self.space.layouts.split(self.start)
+            start = {"start_layout": list(layout),
+                     "start_placement": self.space.layouts.placement(p)}
+        return {**start, "costmap_rollouts": self.costmap_rollouts,
                 "cell_costs": [float(c) for c in self.cost], "restarts": self.restarts,
                 "local_optima": self.local_optima}
