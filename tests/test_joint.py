@@ -107,7 +107,15 @@ def test_joint_space_is_the_product_of_placements_and_feasible_layouts(tiny):
     assert "2 placements x 3 feasible layouts = 6 candidates" in line and "--placement" in line
 
 
-def test_exhaustive_refuses_the_product_above_its_limit_and_fits_with_placement():
+def test_exhaustive_refuses_the_product_above_its_limit_and_fits_with_placement(
+        tmp_path, capsys, monkeypatch):
+    path = tmp_path / "wide.toml"
+    path.write_text(WIDE)
+    code, out, err = _cli(["optimize", "--method", "exhaustive", "--design", str(path)],
+                          capsys, monkeypatch, str(tmp_path / "sessions"))
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert code == 2 and out == "" and len(lines) == 1, (code, err)
+    assert "= 293,760 candidates" in lines[0] and "Traceback" not in err
     wide = parse_design(WIDE, fmt="toml")
     with pytest.raises(OptimizeError) as err:
         check_config(OptimizeConfig("exhaustive", design=wide))
