@@ -86,20 +86,25 @@ class AxBO(Optimizer):
 
         self.options = [space.options(b) for b in range(space.n_positions)]
         # One parameter per button with a choice; a button with one usable cell is fixed.
-        # A joint space's placement slot is one more integer parameter ("placement").
+        # A joint space's placement: one integer parameter per ranged key, its grid index
+        # (``placement_up``, ...: ``JointSpace.axes``), in place of the slot position 0.
+        self.axes = [(f"placement_{k}", n) for k, n in space.layouts.axes] if space.joint \
+            else []
         self.names = {b: space.position_name(b) for b in range(space.n_positions)
-                      if len(self.options[b]) > 1}
-        if not self.names:
+                      if len(self.options[b]) > 1 and not (space.joint and b == 0)}
+        if not self.names and not any(n > 1 for _, n in self.axes):
             from studio.optimize.errors import OptimizeError
             raise OptimizeError(f"design {space.design.name!r} has one feasible layout; "
                                 "nothing for bo to search (use --method static)")
+        params = [RangeParameterConfig(name=n, bounds=(0, size - 1), parameter_type="int")
+                  for n, size in self.axes if size > 1]
         if self.encoding == "int":
-            params = [RangeParameterConfig(name=n, bounds=(0, len(self.options[b]) - 1),
-                                           parameter_type="int") for b, n in self.names.items()]
+            params += [RangeParameterConfig(name=n, bounds=(0, len(self.options[b]) - 1),
+                                            parameter_type="int") for b, n in self.names.items()]
         else:
-            params = [ChoiceParameterConfig(name=n, values=list(self.options[b]),
-                                            parameter_type="int", is_ordered=False)
-                      for b, n in self.names.items()]
+            params += [ChoiceParameterConfig(name=n, values=list(self.options[b]),
+                                             parameter_type="int", is_ordered=False)
+                       for b, n in self.names.items()]
         self.client = Client(random_seed=seed)
         self.client.configure_experiment(parameters=params, name=self.experiment)
         self.client.configure_optimization(objective=self.ax_objective())
@@ -146,7 +151,10 @@ class AxBO(Optimizer):
         """The layout of one Ax parameterization (a fixed button keeps its one cell)."""
         cells = []
         for b, opts in enumerate(self.options):
-            if b not in self.names:
+            if b == 0 and self.axes:             # a joint space's placement, key by key
+                cells.append(self.space.layouts.slot_of_axes(
+                    [int(params.get(n, 0)) for n, _ in self.axes]))
+            elif b not in self.names:
                 cells.append(opts[0])
             elif self.encoding == "int":
                 cells.append(opts[int(params[self.names[b]])])

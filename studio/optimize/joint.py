@@ -8,11 +8,12 @@ placement moves the canvas, never its grid or constraints).
 
 A *candidate* of the joint space is a tuple ``(slot, c_1, ..., c_n)``: ``slot`` =
 ``n_cells + p`` names placement ``p`` (its index in ``Design.placements()``), then the
-layout's cells. The slot is one more position of the candidate, searched as the methods
-search a button's cell (``usable(0)`` is the slots, ``usable(b + 1)`` button b's cells):
-random draws it, exhaustive enumerates it, BO has an integer parameter for it, NSGA-II a
-gene. A slot is never a cell number, so the distinct-cells checks and repairs of the
-methods never confuse a placement with a button's cell.
+layout's cells. The slot is one more position of the candidate (``usable(0)`` is the
+slots, ``usable(b + 1)`` button b's cells): random draws it, exhaustive enumerates it, the
+heuristic moves it; BO and NSGA-II encode it as one integer per ranged key (``axes``: the
+key's grid index, e.g. ``placement_up`` 0-2 and ``placement_distance`` 0-1), so nearby
+placements are nearby values on each axis. A slot is never a cell number, so the
+distinct-cells checks and repairs of the methods never confuse a placement with a cell.
 
 ``JointObjective`` scores candidates through one ``Objective`` per placement (made when
 first needed, on ``design.at(placement)``: its own scene and task fingerprint, so the
@@ -94,6 +95,28 @@ class JointSpace:
 
     def placement(self, index: int) -> dict[str, float]:
         return dict(self.placements[index])
+
+    # -- the placement as one index per ranged key (BO's parameters, NSGA-II's genes) ----
+    @property
+    def axes(self) -> tuple[tuple[str, int], ...]:
+        """(ranged key, number of grid values), in ``Design.placements()`` order (the last
+        key varies fastest there)."""
+        return tuple((k, len(v)) for k, v in self.design.placement_ranges.items())
+
+    def slot_of_axes(self, indices: Sequence[int]) -> int:
+        """The slot of the placement with grid index ``indices[i]`` on axis i."""
+        p = 0
+        for (_, n), i in zip(self.axes, indices):
+            p = p * n + min(max(int(i), 0), n - 1)
+        return self.n_cells + p
+
+    def axes_of_slot(self, slot: int) -> tuple[int, ...]:
+        """Each axis's grid index of the placement in ``slot`` (``slot_of_axes`` inverted)."""
+        p, out = int(slot) - self.n_cells, []
+        for _, n in reversed(self.axes):
+            p, i = divmod(p, n)
+            out.append(i)
+        return tuple(reversed(out))
 
     # -- the LayoutSpace interface, over candidates --------------------------------------
     def count(self) -> int:

@@ -8,7 +8,8 @@ method's 4,896 layouts at a budget of a few hundred layouts cost far more Ax tim
 simulation; NSGA-II's step costs milliseconds.
 
 The encoding is ``bo``'s: one integer per button with a choice, indexing the cells it may
-use (``LayoutSpace.usable``, ascending). Offspring come from pymoo's integer operators
+use (``LayoutSpace.usable``, ascending), and on a design with [canvas] ranges first one
+integer per ranged key, its grid index (``joint.JointSpace.axes``). Offspring come from pymoo's integer operators
 (SBX crossover and polynomial mutation, rounded) and a repair that moves a button whose
 cell another button already took to the nearest free cell it may use, so (on designs
 without pinned or allowed lists that can clash) no layout with a repeated cell is
@@ -61,10 +62,14 @@ class NSGA2(Optimizer):
         from pymoo.operators.repair.rounding import RoundingRepair
         from pymoo.operators.sampling.rnd import IntegerRandomSampling
 
-        # One gene per position with a choice (a joint space's placement slot included).
+        # One gene per button with a choice; a joint space's placement: one gene per ranged
+        # key, its grid index (``JointSpace.axes``), before the buttons' genes.
         self.options = [space.options(b) for b in range(space.n_positions)]
-        self.free = [b for b in range(space.n_positions) if len(self.options[b]) > 1]
-        if not self.free:
+        self.joint = space.joint
+        self.axes = [n for _, n in space.layouts.axes] if space.joint else []
+        self.free = [b for b in range(space.n_positions) if len(self.options[b]) > 1
+                     and not (space.joint and b == 0)]
+        if not self.free and not any(n > 1 for n in self.axes):
             from studio.optimize.errors import OptimizeError
             raise OptimizeError(f"design {space.design.name!r} has one feasible layout; "
                                 "nothing for nsga2 to search (use --method static)")
@@ -75,8 +80,8 @@ class NSGA2(Optimizer):
                 return np.array([owner.encode(owner.repair(owner.decode(x))) for x in
                                  np.round(np.asarray(X, dtype=float)).astype(int)])
 
-        xu = np.array([len(self.options[b]) - 1 for b in self.free])
-        problem = Problem(n_var=len(self.free), n_obj=len(self.objectives), xl=0, xu=xu,
+        xu = np.array([n - 1 for n in self.axes] + [len(self.options[b]) - 1 for b in self.free])
+        problem = Problem(n_var=len(xu), n_obj=len(self.objectives), xl=0, xu=xu,
                           vtype=int)
         self.algorithm = PymooNSGA2(
             pop_size=self.pop_size, sampling=IntegerRandomSampling(),
@@ -94,13 +99,19 @@ class NSGA2(Optimizer):
 
     # -- encoding ------------------------------------------------------------------------
     def decode(self, x) -> tuple[int, ...]:
-        cells, it = [], iter(int(v) for v in x)
+        values = [int(v) for v in x]
+        k = len(self.axes)
+        cells, it = [], iter(values[k:])
         for b, opts in enumerate(self.options):
-            cells.append(opts[next(it)] if b in self.free else opts[0])
+            if b == 0 and self.joint:
+                cells.append(self.space.layouts.slot_of_axes(values[:k]))
+            else:
+                cells.append(opts[next(it)] if b in self.free else opts[0])
         return tuple(cells)
 
     def encode(self, layout) -> list[int]:
-        return [self.options[b].index(layout[b]) for b in self.free]
+        head = list(self.space.layouts.axes_of_slot(layout[0])) if self.joint else []
+        return head + [self.options[b].index(layout[b]) for b in self.free]
 
     def repair(self, layout) -> tuple[int, ...]:
         """A button whose cell is taken (by a fixed button, or an earlier one) moves to the
