@@ -107,6 +107,39 @@ def test_joint_space_is_the_product_of_placements_and_feasible_layouts(tiny):
     assert "2 placements x 3 feasible layouts = 6 candidates" in line and "--placement" in line
 
 
+def test_bo_and_nsga2_encode_the_placement_key_by_key():
+    two = parse_design(TINY.replace("distance = 0.5",
+                                    "distance = { min = 0.4, max = 0.6, step = 0.1 }"),
+                       fmt="toml")
+    space = JointSpace(two)
+    assert space.axes == (("distance", 3), ("up", 2)) and space.n_placements == 6
+    for p, placement in enumerate(two.placements()):       # the last key fastest
+        slot = space.join(p, (0, 1))[0]
+        idx = space.axes_of_slot(slot)
+        assert space.slot_of_axes(idx) == slot
+        assert placement == {"distance": space.design.placement_ranges["distance"][idx[0]],
+                             "up": space.design.placement_ranges["up"][idx[1]]}
+    from studio.optimize.base import SearchSpace
+    from studio.optimize.nsga import NSGA2
+    ss = SearchSpace(design=two, layouts=space, task="t", user="planner", trials=1, seed=0,
+                     frequencies=(0.5, 0.5))
+    opt = NSGA2(("effort", "time"))
+    opt.configure(ss, budget=6, seed=0)
+    assert opt.algorithm.problem.n_var == 3                 # distance, up, b (a is pinned)
+    for cand in space.enumerate():
+        assert opt.decode(opt.encode(cand)) == cand
+    from studio.optimize.bo import AxBO
+    bo = AxBO()
+    bo.configure(ss, budget=4, seed=0)
+    names = set(bo.client._experiment.search_space.parameters)
+    assert names == {"placement_distance", "placement_up", "button_2"}
+    for cand in space.enumerate():
+        d, u = space.axes_of_slot(cand[0])
+        params = {"placement_distance": d, "placement_up": u,
+                  "button_2": space.usable(2).index(cand[2])}
+        assert bo.layout_of(params) == cand
+
+
 def test_exhaustive_refuses_the_product_above_its_limit_and_fits_with_placement(
         tmp_path, capsys, monkeypatch):
     path = tmp_path / "wide.toml"
