@@ -17,6 +17,12 @@ budgeted, cancellable). ``budget`` counts evaluations, i.e. distinct simulated
 layouts, the same unit for every method (at most the design's feasible layouts).
 Besides ``METHODS`` the baseline ``heuristic`` (``heuristic.py``) runs through the
 same API.
+
+A design whose ``[canvas]`` has ranges (not placed by ``--placement``) is searched over
+placements x layouts together (``joint.py``: a ``JointSpace`` of candidates and a
+``JointObjective`` with one ``Objective`` per placement); the result's ``best_layout``
+then has its ``placement`` beside it in ``extra``. ``rl`` and fresh seeds refuse such a
+design (``SINGLE_PLACEMENT_METHODS``): they need ``--placement``.
 """
 
 from __future__ import annotations
