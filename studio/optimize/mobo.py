@@ -79,5 +79,10 @@ class AxMOBO(AxBO):
             else:
                 out["ax_front"] = sorted({tuple(self.layout_of(p)) for p, *_ in frontier})
                 out["ax_front"] = [list(lay) for lay in out["ax_front"]]
+                if self.space.joint:        # candidates: their layouts, placements apart
+                    split = [self.space.layouts.split(c) for c in out["ax_front"]]
+                    out["ax_front"] = [list(lay) for _, lay in split]
+                    out["ax_front_placements"] = [self.space.layouts.placement(p)
+                                                  for p, _ in split]
             out["ax_front_seconds"] = time.perf_counter() - t0
         return out
