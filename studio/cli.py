@@ -379,15 +379,16 @@ def _population_lines(pop, objective: str, model: str = "3cc-r") -> list[str]:
 def cmd_evaluate(args):
     from studio.evaluate.comfort_measures import add_measures, button_line, measure_lines
     from studio.evaluate.endurance_words import endurance_lines
-    from studio.evaluate.evaluation import check_request, get_user, person_scene
+    from studio.evaluate.evaluation import check_request, get_user
     from studio.evaluate.population import distinct_bodies, evaluate_population
     from studio.evaluate.saved import saved_cells
     from studio.progress import Progress
+    from studio.sim.scene import scene_for
 
     design = design_of(args)
     layout, task, _ = check_request(saved_cells([args.layout], design)[0], design, args.trials,
                                     args.effort)
-    get_user(args.user, person_scene(task, design.people[0]))   # a bad user fails before the bar
+    get_user(args.user, scene_for(task, design.people[0]))   # a bad user fails before the bar
     with executor_from_args(args) as executor, \
             Progress("evaluate", total=args.trials * len(distinct_bodies(design)),
                      unit="trial") as bar:
@@ -468,14 +469,15 @@ def _grid_text(cells, canvas, forbidden=()) -> list[str]:
 def cmd_costmap(args):
     from dataclasses import asdict
 
-    from studio.evaluate.evaluation import costmap_png, costmap_task, get_user, person_scene
+    from studio.evaluate.evaluation import costmap_png, costmap_task, get_user
     from studio.evaluate.population import costmap_population, distinct_bodies
     from studio.glossary import measure_words
     from studio.progress import Progress
+    from studio.sim.scene import scene_for
 
     design = design_of(args)
     task = costmap_task(design, args.button)
-    get_user(args.user, person_scene(task, design.people[0]))  # a bad user fails before any work
+    get_user(args.user, scene_for(task, design.people[0]))  # a bad user fails before any work
     n = design.n_cells
     several = len(design.people) > 1
     with executor_from_args(args) as executor, \

@@ -52,7 +52,6 @@ from studio.evaluate.evaluation import (
     check_trials,
     costmap_task,
     get_user,
-    person_scene,
 )
 from studio.evaluate.evaluation import check_request as check_evaluation
 from studio.evaluate.population import (
@@ -68,6 +67,7 @@ from studio.evaluate.result_plots import comparison_box_figure, costmap_figure
 from studio.evaluate.store import Store
 from studio.glossary import figure_note, measure_words, success_note
 from studio.provenance import git_commit, machine, versions
+from studio.sim.scene import scene_for
 
 SECTIONS = ("summary", "layouts", "comparison", "boxplots", "costmap", "design", "people",
             "provenance")
@@ -185,7 +185,7 @@ def check_request(layouts: Sequence[Layout | str | tuple], design: Design | None
         out = [check_evaluation(layouts[0], design, trials, "3cc-r")[0]]
     else:
         out = check_layouts(layouts, design)
-    get_user(user, person_scene(costmap_task(design), design.people[0]))
+    get_user(user, scene_for(costmap_task(design), design.people[0]))
     names = tuple(names) if names else tuple(str(lay) for lay in out)
     if len(names) != len(out) or len(set(names)) != len(names):
         raise ReportError(f"{len(names)} names for {len(out)} layouts; expected one distinct "

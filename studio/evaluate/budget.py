@@ -42,10 +42,11 @@ from studio.design.design import Design, builtin_design
 from studio.design.geometry import Layout
 from studio.errors import StudioError
 from studio.evaluate.evaluation import check_request as check_evaluation
-from studio.evaluate.evaluation import check_trials, get_user, person_scene
+from studio.evaluate.evaluation import check_trials, get_user
 from studio.evaluate.population import Population, distinct_bodies, evaluate_populations
 from studio.evaluate.stats import OneSidedTest, smallest_one_sided_p, wilcoxon_greater
 from studio.evaluate.store import Store
+from studio.sim.scene import scene_for
 
 ALPHA = 0.05
 BUDGETS = ("max_effort", "max_worst", "min_success", "baseline", "min_endurance",
@@ -227,7 +228,7 @@ def check_request(layout: Layout | str | tuple, baseline: Layout | str | tuple |
     if baseline is not None and baseline.cells == layout.cells:
         raise BudgetError(f"--baseline {baseline} is the layout itself; expected a different "
                           "layout to compare against")
-    get_user(user, person_scene(task, design.people[0]))
+    get_user(user, scene_for(task, design.people[0]))
     return design, layout, baseline, trials
 
 

@@ -31,7 +31,6 @@ from studio.evaluate.evaluation import (
     check_request,
     check_trials,
     get_user,
-    person_scene,
 )
 from studio.evaluate.executors import executor_from_args
 from studio.evaluate.population import (
@@ -48,6 +47,7 @@ from studio.evaluate.store import Store
 from studio.evaluate.verdict import Verdict, verdict
 from studio.glossary import measure_note, measure_words, success_note
 from studio.outputs import output_problem
+from studio.sim.scene import scene_for
 
 ALPHA = 0.05
 
@@ -277,7 +277,7 @@ def compare_layouts(layouts: Sequence[Layout], user: str = "planner",
     design = task if isinstance(task, Design) else None
     t = get_task(task)
     first = design.people[0] if design is not None else person
-    get_user(user, person_scene(t, first))   # fail on a bad user before any work
+    get_user(user, scene_for(t, first))   # fail on a bad user before any work
     store = store if store is not None else default_store()
     t0 = time.perf_counter()
     people = [design.people[i] for i in distinct_bodies(design)] if design else [person]
@@ -381,7 +381,7 @@ def cli_compare(args) -> tuple[dict, str]:
     layouts = check_layouts(saved_cells(args.layout, design), design)
     check_trials(args.trials)
     objective = check_objective(getattr(args, "objective", DEFAULT_OBJECTIVE))
-    get_user(args.user, person_scene(get_task(design), design.people[0]))
+    get_user(args.user, scene_for(get_task(design), design.people[0]))
     png = _check_png_path(args.png) if args.png else None
     store = Store()   # sessions/studio.sqlite, or $STUDIO_SESSIONS/studio.sqlite
     n = len(layouts) * args.trials * len(distinct_bodies(design))

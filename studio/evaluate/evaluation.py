@@ -33,7 +33,7 @@ from studio.evaluate.trial import (  # noqa: F401  (EFFORT_MODELS re-exported)
     check_effort_model,
     trial_of,
 )
-from studio.sim.scene import Scene, scene_for
+from studio.sim.scene import Scene
 from studio.sim.simulate import Rollout, run_rollout
 from studio.users import USERS, UserError, get_user  # noqa: F401  (re-exported)
 
@@ -201,11 +201,6 @@ def summarize(layout: Layout, task: Task, rollouts: list[Rollout], seed: int,
     """Reduce rollouts of one layout to an Evaluation."""
     return summarize_trials(layout, task, [trial_of(r) for r in rollouts], seed, effort_model,
                             wall_s)
-
-
-def person_scene(task: Task, person: Person | None = None) -> Scene:
-    """The scene of ``task`` for ``person`` (None or the default body: the model as built)."""
-    return scene_for(task, person)
 
 
 def check_trials(trials: int) -> int:

@@ -224,16 +224,17 @@ def cli_placement(args) -> tuple[dict, str]:
     """`python -m studio placement`: (JSON payload, text)."""
     from studio.design.design import resolve_design
     from studio.design.task import get_task
-    from studio.evaluate.evaluation import get_user, person_scene
+    from studio.evaluate.evaluation import get_user
     from studio.evaluate.executors import executor_from_args
     from studio.progress import Progress
+    from studio.sim.scene import scene_for
 
     design = resolve_design(args.design, fatigue=getattr(args, "fatigue", None))
     if not design.ranges:
         raise no_ranges_error(design)
     check_trials(args.trials)
     check_request(args.layout, design, args.trials, args.effort)
-    get_user(args.user, person_scene(get_task(design), design.people[0]))   # a bad user fails first
+    get_user(args.user, scene_for(get_task(design), design.people[0]))   # a bad user fails first
     n = len(design.placements()) * len(distinct_bodies(design)) * args.trials
     store = Store()
     try:

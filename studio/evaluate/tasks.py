@@ -90,13 +90,6 @@ class TrialSpec:
         return Person(**self.person) if self.person is not None else None
 
 
-def scene_of(task: Task, person: Person | None = None) -> Scene:
-    """The scene of ``task`` for ``person`` (None or the default body: the model as built)."""
-    if person is None or person.is_default_body:
-        return scene_for(task)
-    return scene_for(task, person)           # the bodies of issue 10 (people)
-
-
 _CONTEXTS: dict[tuple[str, int], tuple[Task, Scene, Controller]] = {}
 
 
@@ -106,7 +99,7 @@ def context(spec: TrialSpec) -> tuple[Task, Scene, Controller]:
     key = (spec.key, threading.get_ident())
     if key not in _CONTEXTS:
         task = spec.build_task()
-        scene = scene_of(task, spec.build_person())
+        scene = scene_for(task, spec.build_person())
         _CONTEXTS[key] = (task, scene, get_user(spec.user, scene))
     return _CONTEXTS[key]
 
