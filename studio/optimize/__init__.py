@@ -32,8 +32,8 @@ from dataclasses import dataclass, field
 
 from studio.design.design import Design
 from studio.design.measures import HIGHER_IS_BETTER, check_effort_model, cost_sign
+from studio.errors import OptimizeError
 from studio.glossary import measure_note, measure_words
-from studio.optimize.errors import OptimizeError
 
 METHODS = ("static", "random", "exhaustive", "bo", "rl")
 EXTRA_METHODS = ("heuristic",)

@@ -93,7 +93,7 @@ class AxBO(Optimizer):
         self.names = {b: space.position_name(b) for b in range(space.n_positions)
                       if len(self.options[b]) > 1 and not (space.joint and b == 0)}
         if not self.names and not any(n > 1 for _, n in self.axes):
-            from studio.optimize.errors import OptimizeError
+            from studio.errors import OptimizeError
             raise OptimizeError(f"design {space.design.name!r} has one feasible layout; "
                                 "nothing for bo to search (use --method static)")
         params = [RangeParameterConfig(name=n, bounds=(0, size - 1), parameter_type="int")

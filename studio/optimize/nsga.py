@@ -70,7 +70,7 @@ class NSGA2(Optimizer):
         self.free = [b for b in range(space.n_positions) if len(self.options[b]) > 1
                      and not (space.joint and b == 0)]
         if not self.free and not any(n > 1 for n in self.axes):
-            from studio.optimize.errors import OptimizeError
+            from studio.errors import OptimizeError
             raise OptimizeError(f"design {space.design.name!r} has one feasible layout; "
                                 "nothing for nsga2 to search (use --method static)")
         owner = self

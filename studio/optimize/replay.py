@@ -34,7 +34,7 @@ def replay(method: str, seeds: list[int], budget: int | None = None, trials: int
     table = Objective(design, trials=trials, seed=seed, store=store)
     refusal = table.space.exhaustive_refusal()
     if refusal is not None:              # the optimum needs every layout scored
-        from studio.optimize.errors import OptimizeError
+        from studio.errors import OptimizeError
         raise OptimizeError(refusal)
     table.score_many(list(table.space.enumerate()))
     optimum = table.best_effort

@@ -95,7 +95,7 @@ class Exhaustive(Optimizer):
         return space.layouts.count()
 
     def configure(self, space, budget, seed) -> None:
-        from studio.optimize.errors import OptimizeError
+        from studio.errors import OptimizeError
         refusal = space.layouts.exhaustive_refusal()
         if refusal is not None:
             raise OptimizeError(refusal)
