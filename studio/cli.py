@@ -377,6 +377,7 @@ def _population_lines(pop, objective: str, model: str = "3cc-r") -> list[str]:
 
 
 def cmd_evaluate(args):
+    from studio.design.design import placement_text
     from studio.evaluate.comfort_measures import add_measures, button_line, measure_lines
     from studio.evaluate.endurance_words import endurance_lines
     from studio.evaluate.evaluation import check_request, get_user
@@ -430,8 +431,7 @@ def cmd_evaluate(args):
     payload["wall_s"] = wall
     if design.placement:            # a design with [canvas] ranges: where the canvas was
         payload["placement"] = design.placement
-        lines.insert(1, "placement " + ", ".join(f"{k} = {v:g} {_PLACEMENT_UNITS[k]}"
-                                                 for k, v in design.placement.items()))
+        lines.insert(1, "placement " + placement_text(design.placement))
     return payload, "\n".join(lines)
 
 
@@ -441,7 +441,6 @@ def _ce_zero() -> str:
     return (f"  (the shoulder's load stayed below Consumed Endurance's {CE_THRESHOLD * 100:g} % "
             "threshold: Rohmert's curve predicts no fatigue there, so CE counts nothing)")
 
-_PLACEMENT_UNITS = {"distance": "m", "up": "m", "right": "m", "tilt": "deg"}
 
 
 def _grid_text(cells, canvas, forbidden=()) -> list[str]:

@@ -25,7 +25,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from studio.design.design import Design, DesignError
+from studio.design.design import Design, DesignError, placement_text
 from studio.evaluate.batches import run_trials
 from studio.evaluate.evaluation import check_request, check_trials, summarize_trials
 from studio.evaluate.population import Population, body_of, distinct_bodies
@@ -34,7 +34,6 @@ from studio.evaluate.tasks import TaskCancelled, TrialSpec
 from studio.evaluate.trial import cost_sign
 from studio.glossary import measure_note, measure_words
 
-UNITS = {"distance": "m", "up": "m", "right": "m", "tilt": "deg"}
 AXIS_LABELS = {"distance": "distance in front of the eyes (m)",
                "up": "up: canvas centre above the eyes (m)",
                "right": "right: canvas centre to the user's right (m)",
@@ -127,10 +126,6 @@ def placement_map(layout, design: Design, user: str = "planner", trials: int = 1
                         effort_model, wall)
 
 
-def _fmt(key: str, value: float) -> str:
-    return f"{key} {value:g} {UNITS[key]}"
-
-
 def placement_png(pmap: PlacementMap, path, title: str = "") -> None:
     """Heatmap slices of F over the ranged keys (see the module docstring)."""
     import matplotlib
@@ -202,7 +197,7 @@ def placement_png(pmap: PlacementMap, path, title: str = "") -> None:
             ax.set_xlabel(AXIS_LABELS[xkey], fontsize=8)
         head = who[wi][0]
         if slices[si]:
-            head += "\n" + ", ".join(_fmt(k, v) for k, v in slices[si].items())
+            head += "\n" + placement_text(slices[si])
         ax.set_title(head, fontsize=9)
     lay = ",".join(map(str, pmap.layout))
     fig.suptitle(title or f"Layout {lay} of {pmap.design.name!r} at each placement "
@@ -214,10 +209,6 @@ def placement_png(pmap: PlacementMap, path, title: str = "") -> None:
         f"F ({measure_note(pmap.effort_model)})", 40)))
     fig.savefig(path, metadata={"Title": title or f"placement map of layout {lay}"})
     plt.close(fig)
-
-
-def _placement_text(pl: dict) -> str:
-    return ", ".join(_fmt(k, v) for k, v in pl.items())
 
 
 def cli_placement(args) -> tuple[dict, str]:
@@ -252,17 +243,17 @@ def cli_placement(args) -> tuple[dict, str]:
              f"placements; F: {measure_words(args.effort)}"
              + (", population: share-weighted mean" if several else "") + ":"]
     for row in payload["placements"]:
-        line = f"  {_placement_text(row['placement'])}: F {row['effort_mean']:.3f}, " \
+        line = f"  {placement_text(row['placement'])}: F {row['effort_mean']:.3f}, " \
                f"success {row['success_rate']:.0%}"
         if several:
             line += " (" + "; ".join(f"{p['name']} {p['effort_mean']:.3f}"
                                      for p in row["people"]) + ")"
         lines.append(line)
     lines.append(f"lowest F{' for the population' if several else ''}: "
-                 f"{_placement_text(best['population']['placement'])} "
+                 f"{placement_text(best['population']['placement'])} "
                  f"(F {best['population']['effort_mean']:.3f})")
     for p in best.get("people", []):
-        lines.append(f"  {p['name']!r}: {_placement_text(p['placement'])} "
+        lines.append(f"  {p['name']!r}: {placement_text(p['placement'])} "
                      f"(F {p['effort_mean']:.3f})")
     if args.png:
         placement_png(pmap, args.png)

@@ -30,19 +30,10 @@ from typing import Iterator, Sequence
 
 import numpy as np
 
-from studio.design.design import Design
+from studio.design.design import Design, placement_text  # noqa: F401  (re-exported)
 from studio.design.geometry import LayoutError
 from studio.design.space import EXHAUSTIVE_LIMIT, LayoutSpace
 from studio.optimize.objective import BudgetExhausted, Cancelled, InfeasibleLayout, LayoutScore
-
-#: What a placement key's value is measured in (as ``evaluate`` prints it).
-PLACEMENT_UNITS = {"distance": "m", "up": "m", "right": "m", "tilt": "degrees"}
-
-
-def placement_text(placement: dict) -> str:
-    """'distance 0.58 m, up -0.1 m' ('' for {})."""
-    return ", ".join(f"{k} {v:g} {PLACEMENT_UNITS.get(k, '')}".rstrip()
-                     for k, v in placement.items())
 
 
 def has_ranges(design: Design | None) -> bool:

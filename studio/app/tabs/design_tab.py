@@ -34,6 +34,7 @@ from studio.design.design import (
     BUILTIN,
     MAX_BUTTONS,
     PLACEMENT_KEYS,
+    PLACEMENT_UNITS,
     Design,
     DesignError,
     builtin_design,
@@ -53,7 +54,6 @@ CANVAS_FIELDS = {   # key: (label, step, hint)
 PLACEMENT_MODES = ("fixed", "range")    # a placement key: one value, or {min, max, step}
 MODE_LABELS = {"distance": "Distance is", "right": "Right is", "up": "Up is", "tilt": "Tilt is"}
 RANGE_LABELS = {"distance": "Distance", "right": "Right", "up": "Up", "tilt": "Tilt"}
-RANGE_UNITS = {"distance": "m", "right": "m", "up": "m", "tilt": "degrees"}
 SAVE_FORMATS = ("Save TOML", "Save JSON")
 BUTTON_ACTIONS = ("Add button", "Remove button")
 SEQUENCE_ACTIONS = ("Add sequence", "Remove sequence")
@@ -129,7 +129,7 @@ class DesignTab(Tab):
                 if key in PLACEMENT_KEYS:
                     parts = {}
                     for part in RANGE_PARTS:
-                        ph = gui.add_number(f"{RANGE_LABELS[key]} {part} ({RANGE_UNITS[key]})",
+                        ph = gui.add_number(f"{RANGE_LABELS[key]} {part} ({PLACEMENT_UNITS[key]})",
                                             0.0, step=step, visible=False,
                                             hint=f"the range's {part} ({hint})")
                         ph.on_update(self._on(

@@ -21,7 +21,7 @@ its own worker when shown and again after a layout change.
 from __future__ import annotations
 
 from studio.app.view import eye_point
-from studio.design.design import PLACEMENT_KEYS, Design, DesignError
+from studio.design.design import PLACEMENT_KEYS, PLACEMENT_UNITS, Design, DesignError
 from studio.evaluate.placement import placement_map
 from studio.glossary import figure_note
 from studio.sim.scene import canvas_frame
@@ -32,12 +32,11 @@ HINTS = {"distance": "canvas centre in front of the eyes, metres",
          "up": "canvas centre above the eyes, metres (negative: below)",
          "right": "canvas centre to the user's right, metres (negative: left)",
          "tilt": "top edge away from the user, degrees"}
-UNITS = {"distance": "m", "up": "m", "right": "m", "tilt": "deg"}
 
 
 def placement_words(placement: dict[str, float]) -> str:
     """'distance 0.58 m, up -0.10 m'."""
-    return ", ".join(f"{k} {v:+.2f} {UNITS[k]}" if k != "distance" else f"{k} {v:.2f} m"
+    return ", ".join(f"{k} {v:+.2f} {PLACEMENT_UNITS[k]}" if k != "distance" else f"{k} {v:.2f} m"
                      for k, v in placement.items())
 
 
