@@ -96,3 +96,32 @@ def test_the_placement_map_overlay_marks_every_placement_with_the_layouts_f(app)
     folder.gui_map.value = False
     folder._on_map_toggle(event)
     assert app.view._placement_marks == [] and folder.gui_map_legend.content == ""
+
+
+def test_a_job_on_a_ranged_design_searches_its_placements_and_loads_the_best_one(tmp_path):
+    """*Search placements too* (ticked by default): the job optimizes the ranged design
+    over placements x layouts, and *Load best* moves the canvas to the best placement;
+    unticked, the job searches the placement in use only."""
+    design = load_design(ROOT / "docs" / "designs" / "placement-tradeoff.toml")
+    app = start_studio(tmp_path / "sessions", design=design)
+    try:
+        jobs = app.tabs.jobs
+        wait_for(lambda: jobs.gui_placements.visible, 60, "the placements checkbox")
+        assert "over its 6 placements" in jobs.gui_design.content
+        job = jobs.start_job("random", 8)
+        assert job is not None
+        wait_for(lambda: app.store.get_job(job).status == "done", 300, "the joint job")
+        res = app.store.get_job(job).result
+        assert res["placements"] == 6 and res["placement"] in design.placements()
+        assert jobs.load_job_result(job)
+        st = app.state
+        assert st.ranged is not None and st.design.placement == res["placement"]
+        assert st.layout.cells == tuple(res["best_layout"])
+        jobs.gui_placements.value = False
+        jobs.redraw_methods()
+        assert "placements" not in jobs.gui_design.content
+        one = jobs.start_job("random", 2)
+        wait_for(lambda: app.store.get_job(one).status == "done", 300, "the one-placement job")
+        assert "placements" not in app.store.get_job(one).result
+    finally:
+        app.stop()

@@ -75,22 +75,41 @@ class JobsTab(Tab):
                 "Front of (optional)", "",
                 hint="e.g. effort,time or effort,time,neck: the job also finds the Pareto "
                      "front of these measures (exhaustive or bo; all lower is better)")
+            self.gui_placements = gui.add_checkbox(
+                "Search placements too", True, visible=False,
+                hint="the design's [canvas] ranges leave the panel's placement open: search "
+                     "where it floats and where its buttons go together (off: only the "
+                     "placement in use)")
+            self.gui_placements.on_update(lambda ev: self.redraw_methods())
             self.gui_start = gui.add_button("Start job", icon=viser.Icon.PLAYER_PLAY)
             self.gui_start.on_click(lambda ev: self.start_job())
             self.gui_message = gui.add_markdown("")
         self.gui_jobs = gui.add_folder("Jobs (newest first)")
         self.redraw_methods()
 
+    def job_design(self) -> Design:
+        """What a new job optimizes: the session's design, or, for a design with [canvas]
+        ranges and *Search placements too* ticked, the ranged design (every placement)."""
+        st = self.app.state
+        return st.ranged if st.ranged is not None and self.gui_placements.value else st.design
+
     def redraw_methods(self, methods: tuple[str, ...] | None = None) -> None:
         """The design and its methods (``job_methods``, or as given: the design worker
-        finds them); keeps the chosen method if it runs on the design."""
-        design = self.app.state.design
+        finds them for the session's design); keeps the chosen method if it runs on the
+        design."""
+        ranged = self.app.state.ranged is not None
+        self.gui_placements.visible = ranged
+        design = self.job_design()
+        if design is not self.app.state.design:
+            methods = None                   # the worker's are of the placed design
         methods = (job_methods(design) if methods is None else methods) or (NO_METHODS,)
         current = self.gui_method.value
         self.gui_method.options = methods
         self.gui_method.value = current if current in methods else methods[0]
+        where = (f", over its {len(design.placements())} placements" if design.placement_ranges
+                 else "")
         self.gui_design.content = (f"Optimizes design **{design.name}** ({design.n_buttons} "
-                                   "buttons) with the planner user, seed 0"
+                                   f"buttons{where}) with the planner user, seed 0"
                                    + population_line(design, self.app.state.objective) + ".")
         self.redraw_method_help()
 
@@ -117,7 +136,7 @@ class JobsTab(Tab):
         refused."""
         from studio.optimize.pareto import ObjectivesError, parse_objectives
         method = method or self.gui_method.value
-        design = design or self.app.state.design
+        design = design or self.job_design()
         objective = objective or self.app.state.objective
         if budget is None:
             budget = int(self.gui_budget.value) or None
@@ -267,7 +286,11 @@ class JobsTab(Tab):
             self.gui_message.content = f"Job {job_id} has no layout yet."
             return None
         try:
-            return tuple(job.best_layout), config_design(job.config)
+            design = config_design(job.config)
+            placement = (job.result or {}).get("placement")
+            if placement and design.placement_ranges:   # a search over placements: its best
+                design = design.at(placement)
+            return tuple(job.best_layout), design
         except StudioError as exc:
             self.gui_message.content = f"**Job {job_id}'s design cannot be read:** {exc}"
             return None
