@@ -249,7 +249,7 @@ import json, os
 out = os.dup(1)
 os.dup2(2, 1)                 # whatever Ray prints goes to stderr; stdout holds the JSON
 from studio.evaluate.scale import measure, project
-from studio.optimize.bench_hooks import exhaustive_cluster
+from studio.optimize.optimize_bench import exhaustive_cluster
 m = measure("docs/designs/settings-panel.toml")
 data = {"measured": m, "projection": project(m), "exhaustive": exhaustive_cluster(repeats=2)}
 os.dup2(out, 1)
@@ -630,7 +630,7 @@ REPLAYS = (("rl", 12), ("bo", 3), ("random", 20))
 
 def run_optimize_replay(r: Runner) -> dict:
     return {m: r.studio("--seeds", str(n), "--method", m, store="replay",
-                        module="studio.optimize.replay") for m, n in REPLAYS}
+                        module="studio.optimize.method_seeds") for m, n in REPLAYS}
 
 
 def render_optimize_replay(d: dict) -> dict[str, str]:

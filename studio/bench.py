@@ -143,11 +143,11 @@ SECTIONS = BENCH_SECTIONS      # in the order they run (listed in `bench --help`
 HOOKS = {
     "rl-training": ("rl_training_steps_per_s", "studio.users.train_motion",
                     "rl_training_throughput", "PPO training (control steps/s)"),
-    "exhaustive": ("exhaustive_layouts_per_s", "studio.optimize.bench_hooks",
+    "exhaustive": ("exhaustive_layouts_per_s", "studio.optimize.optimize_bench",
                    "exhaustive_layouts_per_s", "exhaustive search (layouts/s)"),
-    "bo": ("bo_s_per_iteration", "studio.optimize.bench_hooks", "bo_seconds_per_iteration",
+    "bo": ("bo_s_per_iteration", "studio.optimize.optimize_bench", "bo_seconds_per_iteration",
            "Ax BO (s per iteration)"),
-    "ui-agent": ("ui_agent_s_to_2pct", "studio.optimize.bench_hooks", "ui_agent_time_to_gap",
+    "ui-agent": ("ui_agent_s_to_2pct", "studio.optimize.optimize_bench", "ui_agent_time_to_gap",
                  "UI agent time to 2% of optimum (s)"),
     "drag": ("drag_to_effort_s", "studio.app.studio_bench", "drag_to_effort_latency",
              "studio drag-to-effort latency (s)"),
@@ -320,7 +320,7 @@ def _rl_trial(repeats: int, out: dict, lines: list[str]) -> None:
 
 
 def _cluster(repeats: int, out: dict, lines: list[str]) -> None:
-    from studio.optimize.bench_hooks import exhaustive_cluster
+    from studio.optimize.optimize_bench import exhaustive_cluster
     r = exhaustive_cluster()
     out["cluster"] = r
     if "skipped" in r:
@@ -369,7 +369,7 @@ def _population(repeats: int, out: dict, lines: list[str]) -> None:
 
 
 def _population_tree(repeats: int, out: dict, lines: list[str]) -> None:
-    from studio.optimize.bench_hooks import exhaustive_population_ratio
+    from studio.optimize.optimize_bench import exhaustive_population_ratio
     r = exhaustive_population_ratio(repeats=min(repeats, 3))
     out["exhaustive_population"] = r
     before = (f"; as full rollouts (the path before the tree, first {r['batch_layouts']} "

@@ -21,7 +21,7 @@ ALSO = {"app": {"report"}}
 # Stage modules that are still command lines of their own (``python -m studio.optimize.X``,
 # parsing with cliargs inside their ``main``): the command-line package of issue 20 item 4
 # takes them in. Listed by path, so a new one fails, and each must still be one.
-PENDING = {"optimize/replay.py": {"cliargs"}, "optimize/plot.py": {"cliargs"}}
+PENDING = {"optimize/method_seeds.py": {"cliargs"}, "optimize/plot.py": {"cliargs"}}
 
 
 def _imports(path: Path) -> set[str]:

@@ -6,9 +6,9 @@ method costs store lookups instead of simulations (the same code path, every
 evaluation a store hit). Only the method's own seed (``method_seed``) varies::
 
     python -m studio optimize --method exhaustive            # fills the store (~1 min)
-    python -m studio.optimize.replay --method rl --seeds 12
-    python -m studio.optimize.replay --method bo --seeds 6 --budget 265
-    python -m studio.optimize.replay --design FILE --method random --seeds 5
+    python -m studio.optimize.method_seeds --method rl --seeds 12
+    python -m studio.optimize.method_seeds --method bo --seeds 6 --budget 265
+    python -m studio.optimize.method_seeds --design FILE --method random --seeds 5
 
 Prints, per method seed, the evaluation at which the best layout first came within
 ``--gap`` of the optimum, and the gap after ``--at`` evaluations and at the end.
@@ -67,7 +67,7 @@ def main(argv: list[str] | None = None) -> int:
     from studio.cliargs import positive_int as _positive_int
     from studio.errors import StudioError
 
-    p = _Parser(prog="python -m studio.optimize.replay", description=__doc__.splitlines()[0])
+    p = _Parser(prog="python -m studio.optimize.method_seeds", description=__doc__.splitlines()[0])
     p.add_argument("--method", required=True)
     p.add_argument("--design", default=None, metavar="FILE",
                    help="a design file or built-in name (default: method-three)")
@@ -86,7 +86,7 @@ def main(argv: list[str] | None = None) -> int:
         out = replay(args.method, list(range(args.seeds)), args.budget, args.trials, args.seed,
                      at=args.at, store=store, design=design)
     except StudioError as exc:
-        sys.stderr.write(f"studio.optimize.replay: error: {exc}\n")
+        sys.stderr.write(f"studio.optimize.method_seeds: error: {exc}\n")
         return 2
     if args.json:
         sys.stdout.write(json.dumps(out) + "\n")
