@@ -377,12 +377,12 @@ def _population_lines(pop, objective: str, model: str = "3cc-r") -> list[str]:
 
 
 def cmd_evaluate(args):
-    from studio.design.design import placement_text
     from studio.evaluate.comfort_measures import add_measures, button_line, measure_lines
     from studio.evaluate.endurance_words import endurance_lines
     from studio.evaluate.evaluation import check_request, get_user
     from studio.evaluate.population import distinct_bodies, evaluate_population
     from studio.evaluate.saved import saved_cells
+    from studio.glossary import placement_text
     from studio.progress import Progress
     from studio.sim.scene import scene_for
 

@@ -1,13 +1,10 @@
 """The one family of errors that the command line turns into exit status 2 and one line:
-``StudioError`` and the stages' own kinds of it (``UserError``, ``OptimizeError``)."""
+``StudioError`` and the optimizers' ``OptimizeError`` (the users stage keeps its
+``UserError`` in ``studio.users.errors``)."""
 
 
 class StudioError(ValueError):
     """Bad input or a missing prerequisite; the message names the value and what was expected."""
-
-
-class UserError(StudioError):
-    """A simulated user that cannot be made (unknown name, missing or stale policy)."""
 
 
 class OptimizeError(StudioError):

@@ -196,3 +196,12 @@ def glossary_markdown() -> str:
     muscles = "\n".join(f"| {c} | {MUSCLE_NAMES[c]} |" for c in MUSCLE_CODES)
     return (f"{terms}\n\n**Muscles** (codes of the MoBL-ARMS arm model, as myo-sim names "
             f"them):\n\n| Code | Muscle |\n|---|---|\n{muscles}")
+
+
+#: The unit of each [canvas] placement key's value (``studio.design.design.PLACEMENT_KEYS``).
+PLACEMENT_UNITS = {"distance": "m", "up": "m", "right": "m", "tilt": "deg"}
+
+
+def placement_text(placement: dict[str, float]) -> str:
+    """'distance 0.58 m, up -0.1 m' ('' for {}): a placement as every output writes it."""
+    return ", ".join(f"{k} {v:g} {PLACEMENT_UNITS[k]}" for k, v in placement.items())

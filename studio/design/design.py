@@ -71,13 +71,7 @@ PLACEMENT_KEYS = ("distance", "up", "right", "tilt")   # [canvas] keys that may 
 MAX_PLACEMENTS = 400       # placements (combinations of the ranges) one design may hold
 _GRID_TOL = 1e-9           # (max - min) / step within this of a whole number; on-grid test
 _RANGE_KEYS = {"min", "max", "step"}
-#: The unit of each placement key's value.
-PLACEMENT_UNITS = {"distance": "m", "up": "m", "right": "m", "tilt": "deg"}
-
-
-def placement_text(placement: dict[str, float]) -> str:
-    """'distance 0.58 m, up -0.1 m' ('' for {}): a placement as every output writes it."""
-    return ", ".join(f"{k} {v:g} {PLACEMENT_UNITS[k]}" for k, v in placement.items())
+_UNITS = {"distance": "m", "up": "m", "right": "m", "tilt": "deg"}
 
 _TOP_KEYS = {"name", "canvas", "buttons", "task", "constraints", "people"}
 _CANVAS_KEYS = {"width", "height", "distance", "right", "up", "tilt", "rows", "cols"}

@@ -446,7 +446,7 @@ def named_layout(cells, button_names=None) -> str:
 
 def describe(result: OptimizeResult, button_names=None) -> str:
     """A few readable lines about a result (button_names: the design's, in layout order)."""
-    from studio.design.design import placement_text
+    from studio.glossary import placement_text
     x = result.extra
     design = x.get("design") or {}
     head = (f"{result.method}: design {design.get('name', '?')!r} ({x.get('buttons', '?')} "

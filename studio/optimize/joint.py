@@ -30,9 +30,10 @@ from typing import Iterator, Sequence
 
 import numpy as np
 
-from studio.design.design import Design, placement_text  # noqa: F401  (re-exported)
+from studio.design.design import Design
 from studio.design.geometry import LayoutError
 from studio.design.space import EXHAUSTIVE_LIMIT, LayoutSpace
+from studio.glossary import placement_text  # noqa: F401  (re-exported)
 from studio.optimize.objective import BudgetExhausted, Cancelled, InfeasibleLayout, LayoutScore
 
 

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import threading
 
-from studio.errors import UserError
 from studio.sim.scene import Scene, get_scene
 from studio.sim.simulate import Controller
+from studio.users.errors import UserError
 
 USERS = ("planner", "rl")
 __all__ = ["USERS", "UserError", "get_user"]

@@ -20,9 +20,9 @@ import mujoco
 import numpy as np
 
 from studio.design.task import CONTROL_DT
-from studio.errors import UserError
 from studio.sim.scene import Scene, get_scene, physics_versions
 from studio.sim.simulate import Target
+from studio.users.errors import UserError
 from studio.users.motion_task import (
     OBS_SIZE,
     MotionTask,

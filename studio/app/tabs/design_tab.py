@@ -34,12 +34,12 @@ from studio.design.design import (
     BUILTIN,
     MAX_BUTTONS,
     PLACEMENT_KEYS,
-    PLACEMENT_UNITS,
     Design,
     DesignError,
     builtin_design,
 )
 from studio.errors import StudioError
+from studio.glossary import PLACEMENT_UNITS
 
 CANVAS_FIELDS = {   # key: (label, step, hint)
     "width": ("Width (m)", 0.001, "the canvas's width, metres"),

@@ -21,9 +21,9 @@ its own worker when shown and again after a layout change.
 from __future__ import annotations
 
 from studio.app.view import eye_point
-from studio.design.design import PLACEMENT_KEYS, PLACEMENT_UNITS, Design, DesignError
+from studio.design.design import PLACEMENT_KEYS, Design, DesignError
 from studio.evaluate.placement import placement_map
-from studio.glossary import figure_note
+from studio.glossary import PLACEMENT_UNITS, figure_note
 from studio.sim.scene import canvas_frame
 
 LABELS = {"distance": "Distance (m)", "up": "Up (m)", "right": "Right (m)",
