@@ -550,10 +550,10 @@ def front_step_cost(repeats: int = 3, generations: int = FRONT_STEP_GENERATIONS,
 
     from studio.design.design import builtin_design
     from studio.evaluate.evaluation import evaluate
-    from studio.evaluate.store import Store
     from studio.optimize.base import SearchSpace
     from studio.optimize.nsga import NSGA2
     from studio.optimize.objective import Objective
+    from studio.store import Store
 
     design = builtin_design("method-three")
 

@@ -148,10 +148,10 @@ def cmd_check(args) -> tuple[dict, str, int]:
     """(payload, text, exit status): 1 when a budget fails, after writing the JUnit file."""
     from studio.evaluate.budget import ALPHA, Budgets, check_layout, check_request
     from studio.evaluate.population import distinct_bodies
-    from studio.evaluate.saved import layout_names, saved_cells
-    from studio.evaluate.store import Store
     from studio.junit import check_writable, junit_xml
     from studio.progress import Progress
+    from studio.store import Store
+    from studio.store.saved import layout_names, saved_cells
 
     design = _design(args)
     if args.alpha is not None and args.baseline is None:
@@ -193,10 +193,10 @@ def cmd_check(args) -> tuple[dict, str, int]:
 
 
 def cmd_report(args) -> tuple[dict, str]:
-    from studio.evaluate.saved import layout_names, saved_cells
-    from studio.evaluate.store import Store
     from studio.progress import Progress
     from studio.report import check_out_path, check_request, command_line, write_report
+    from studio.store import Store
+    from studio.store.saved import layout_names, saved_cells
 
     design = _design(args)
     check_out_path(args.out)

@@ -381,10 +381,10 @@ def cmd_evaluate(args):
     from studio.evaluate.endurance_words import endurance_lines
     from studio.evaluate.evaluation import check_request, get_user
     from studio.evaluate.population import distinct_bodies, evaluate_population
-    from studio.evaluate.saved import saved_cells
     from studio.glossary import placement_text
     from studio.progress import Progress
     from studio.sim.scene import scene_for
+    from studio.store.saved import saved_cells
 
     design = design_of(args)
     layout, task, _ = check_request(saved_cells([args.layout], design)[0], design, args.trials,
@@ -544,7 +544,7 @@ def cmd_export(args):
     """`export`: the layout as .glb (``studio.design.export_glb``) or the layout JSON."""
     from studio.design.export_glb import FRAME, layout_glb, panel_pose
     from studio.design.space import LayoutSpace
-    from studio.evaluate.saved import saved_cells
+    from studio.store.saved import saved_cells
 
     design = design_of(args)
     cells = LayoutSpace(design).parse(saved_cells([args.layout], design)[0])

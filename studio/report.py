@@ -64,10 +64,10 @@ from studio.evaluate.population import (
     evaluate_population,
 )
 from studio.evaluate.result_plots import comparison_box_figure, costmap_figure
-from studio.evaluate.store import Store
 from studio.glossary import figure_note, measure_words, success_note
 from studio.provenance import git_commit, machine, versions
 from studio.sim.scene import scene_for
+from studio.store import Store
 
 SECTIONS = ("summary", "layouts", "comparison", "boxplots", "costmap", "design", "people",
             "provenance")

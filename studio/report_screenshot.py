@@ -25,9 +25,9 @@ def make_report(path: Path, trials: int, costmap_trials: int) -> None:
     """A report of LAYOUTS on an empty store in a temporary folder."""
     from studio.design.design import builtin_design
     from studio.design.geometry import Layout
-    from studio.evaluate.saved import layout_names
-    from studio.evaluate.store import Store
     from studio.report import write_report
+    from studio.store import Store
+    from studio.store.saved import layout_names
 
     with tempfile.TemporaryDirectory(prefix="report-shot-") as tmp:
         store = Store(Path(tmp) / "studio.sqlite")

@@ -423,7 +423,7 @@ def test_a_stop_while_a_job_runs_interrupts_it_cleanly(browser, tmp_path, stop):
     """`python -m studio serve`, a job started in the page, then SIGTERM or Ctrl+C."""
     import signal
 
-    from studio.evaluate.store import Store
+    from studio.store import Store
 
     served = Served(tmp_path / "sessions")
     page = browser.new_page(viewport=VIEWPORT)

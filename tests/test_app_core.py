@@ -348,7 +348,7 @@ def test_serve_refuses_a_network_host_without_the_flag():
 
 # -- names -------------------------------------------------------------------------------------
 def test_design_names_allow_unicode_letters_and_refuse_what_is_unsafe():
-    from studio.evaluate.names import NameRefused, design_name, second_name
+    from studio.store.names import NameRefused, design_name, second_name
 
     assert design_name("  Büro 2 ") == "Büro 2"
     assert design_name("Bu\u0308ro") == "Büro"                # one name, however it was typed

@@ -18,7 +18,7 @@ import pytest
 
 from studio.app.server import StudioApp
 from studio.design.design import builtin_design
-from studio.evaluate.store import Store
+from studio.store import Store
 
 ROOT = Path(__file__).resolve().parents[1]
 THREE, FIVE = builtin_design("method-three"), builtin_design("method-five")

@@ -26,8 +26,8 @@ from studio.evaluate.batches import (
 from studio.evaluate.evaluate_bench import noop
 from studio.evaluate.executors import ExecutorError, LocalExecutor, job_executor_settings
 from studio.evaluate.prefix_tree import all_three_button_layouts, evaluate_tree, path_of
-from studio.evaluate.store import Store
 from studio.evaluate.tasks import TrialSpec, task_from_dict
+from studio.store import Store
 
 ROOT = Path(__file__).resolve().parents[1]
 PANEL = ROOT / "docs" / "designs" / "settings-panel.toml"

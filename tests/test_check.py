@@ -21,7 +21,7 @@ from studio.design.geometry import Layout
 from studio.evaluate.budget import BudgetError, Budgets, check_layout, judge
 from studio.evaluate.cached import evaluate_cached
 from studio.evaluate.population import PersonEvaluation, Population
-from studio.evaluate.store import Store
+from studio.store import Store
 
 ROOT = Path(__file__).resolve().parents[1]
 BO, LOW = "3,9,17", "15,16,17"      # the method's BO layout and a clearly cheaper one

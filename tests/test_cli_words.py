@@ -95,7 +95,7 @@ def test_compare_text_says_what_f_and_success_are(words, sessions):
 
 def test_compare_box_plot_axis_says_what_f_is(sessions, monkeypatch):
     from studio.evaluate.compare import box_plot_figure, compare_layouts
-    from studio.evaluate.store import Store
+    from studio.store import Store
 
     monkeypatch.setenv("STUDIO_SESSIONS", sessions["STUDIO_SESSIONS"])
     store = Store()

@@ -76,7 +76,7 @@ def test_exhaustive_search_on_ray_gives_what_local_processes_give(ray_ex, local_
 def test_trials_population_cost_maps_and_comparisons_are_the_same_on_ray(ray_ex, tmp_path):
     from studio.evaluate.compare import compare_layouts
     from studio.evaluate.evaluation import costmap, costmap_people, evaluate
-    from studio.evaluate.store import Store
+    from studio.store import Store
 
     panel = load_design(PANEL)
     there = evaluate("21,1,2,3", panel, trials=2, executor=ray_ex)
@@ -116,8 +116,8 @@ def test_a_population_optimizes_checks_and_maps_the_same_on_ray(ray_ex, tmp_path
     two layouts and the population's cost maps give this process's numbers on Ray."""
     from studio.evaluate.budget import Budgets, check_layout
     from studio.evaluate.population import costmap_population, score_population
-    from studio.evaluate.store import Store
     from studio.optimize import OptimizeConfig, run_optimization
+    from studio.store import Store
 
     people = load_design(ROOT / "docs" / "designs" / "three-people.toml")
     config = OptimizeConfig("random", design=people, budget=4, batch=2, seed=1,
@@ -241,7 +241,7 @@ def test_a_studio_job_on_the_cluster_shows_progress_completes_and_can_be_cancell
         cluster, ray_ex, local_search, tmp_path):
     from studio.app.jobs import JobManager
     from studio.evaluate.executors import ExecutorError
-    from studio.evaluate.store import Store
+    from studio.store import Store
 
     store = Store(tmp_path / "studio.sqlite")
     jobs = JobManager(store)

@@ -12,7 +12,7 @@ import pytest
 from studio.design.geometry import Layout, LayoutError
 from studio.evaluate.compare import CompareError, box_plot_png, compare_layouts
 from studio.evaluate.evaluation import evaluate
-from studio.evaluate.store import Store
+from studio.store import Store
 
 THREE = ["0,5,12", "8,9,10", "2,3,4"]
 

@@ -9,9 +9,9 @@ import pytest
 
 from studio.cli import main
 from studio.design.design import parse_design
-from studio.evaluate.store import Store
 from studio.optimize import OptimizeConfig, OptimizeError, check_config, run_optimization
 from studio.optimize.joint import JointObjective, JointSpace
+from studio.store import Store
 
 # Two buttons on a 2 x 2 grid, "a" pinned to cell 0: 3 layouts, at 2 heights: 6 pairs.
 TINY = """

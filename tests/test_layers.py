@@ -8,7 +8,7 @@ import pytest
 
 STUDIO = Path(__file__).resolve().parents[1] / "studio"
 # Lowest first.
-LAYERS = ["design", "sim", "users", "evaluate", "optimize", "app"]
+LAYERS = ["design", "sim", "users", "store", "evaluate", "optimize", "app"]
 # Top-level modules every stage may use: they import no stage and no command-line code.
 SHARED = {"errors", "progress", "lifetime", "glossary", "outputs", "provenance"}
 # The rest of the top level: the command line over every stage (parsers, entry points,

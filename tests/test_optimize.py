@@ -164,7 +164,7 @@ def test_objective_caches_and_counts_distinct_layouts():
 
 
 def test_the_store_makes_a_second_run_free(tmp_path):
-    from studio.evaluate.store import Store
+    from studio.store import Store
     with Store(tmp_path / "studio.sqlite") as store:
         first = run_optimization(OptimizeConfig("exhaustive", budget=40), store=store)
         second = run_optimization(OptimizeConfig("exhaustive", budget=40), store=store)
@@ -227,7 +227,7 @@ def test_fresh_seeds_draw_new_trials_for_every_evaluation_and_judge_by_the_mean(
 
 
 def test_fresh_seeds_runs_repeat_and_are_served_by_the_store(tmp_path):
-    from studio.evaluate.store import Store
+    from studio.store import Store
     cfg = OptimizeConfig("random", budget=3, seed=2, fresh_seeds=True)
     with Store(tmp_path / "studio.sqlite") as store:
         a = run_optimization(cfg, store=store)

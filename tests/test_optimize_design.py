@@ -15,10 +15,10 @@ import pytest
 from studio.design.design import builtin_design, load_design, parse_design
 from studio.design.space import LayoutSpace
 from studio.evaluate.evaluation import evaluate
-from studio.evaluate.store import Store
 from studio.optimize import METHODS, OptimizeConfig, OptimizeError, run_optimization
 from studio.optimize.base import SearchSpace
 from studio.optimize.objective import InfeasibleLayout, Objective, tree_map
+from studio.store import Store
 
 ROOT = Path(__file__).resolve().parents[1]
 PANEL = ROOT / "docs" / "designs" / "settings-panel.toml"

@@ -138,8 +138,8 @@ def test_resolve_design_applies_placement_text(tmp_path):
 def test_two_placements_move_the_canvas_and_give_different_stored_results(tmp_path):
     from studio.design.task import get_task
     from studio.evaluate.population import evaluate_population
-    from studio.evaluate.store import Store
     from studio.sim.scene import scene_for
+    from studio.store import Store
 
     d = parse_design(design("up = { min = -0.1, max = 0.0, step = 0.1 }\ndistance = 0.58"))
     low, high = d.at({"up": -0.1}), d.at({"up": 0.0})

@@ -34,8 +34,8 @@ from studio.evaluate.population import (
     score_population,
 )
 from studio.evaluate.stats import friedman, wilcoxon_pairs
-from studio.evaluate.store import Store
 from studio.report import build_report, render_html
+from studio.store import Store
 
 ROOT = Path(__file__).resolve().parents[1]
 CHROMIUM = "/usr/bin/chromium"

@@ -23,9 +23,9 @@ from studio.evaluate.executors import LocalExecutor
 from studio.evaluate.population import evaluate_populations
 from studio.evaluate.population_tree import stream_population_tree
 from studio.evaluate.prefix_tree import all_three_button_layouts
-from studio.evaluate.store import Store
 from studio.evaluate.tasks import TrialSpec
 from studio.optimize.objective import TREE_MIN_BATCH, Objective
+from studio.store import Store
 
 ROOT = Path(__file__).resolve().parents[1]
 THREE_PEOPLE = load_design(str(ROOT / "docs" / "designs" / "three-people.toml"))

@@ -17,8 +17,8 @@ from pathlib import Path
 import pytest
 
 from studio.design.geometry import Layout
-from studio.evaluate.store import Store
 from studio.report import SECTIONS, build_report, render_html
+from studio.store import Store
 
 CHROMIUM = "/usr/bin/chromium"
 ROOT = Path(__file__).resolve().parents[1]

@@ -20,8 +20,8 @@ from studio.design.geometry import Layout, LayoutError
 from studio.design.task import get_task
 from studio.evaluate.cached import evaluate_cached, trial_keys
 from studio.evaluate.evaluation import evaluate, get_user
-from studio.evaluate.store import Store, StoreError, TrialKey, sanitize_name
 from studio.sim.scene import get_scene
+from studio.store import Store, StoreError, TrialKey, sanitize_name
 
 PANEL = Path(__file__).resolve().parents[1] / "docs" / "designs" / "settings-panel.toml"
 BATCH = 25
@@ -29,7 +29,7 @@ PAYLOAD = 400   # floats per row: makes each transaction take a while, so the ki
 
 WRITER = textwrap.dedent(f"""
     import sys
-    from studio.evaluate.store import Store, TrialKey
+    from studio.store import Store, TrialKey
     store = Store(sys.argv[1])
     i = 0
     while True:
@@ -445,7 +445,7 @@ def test_a_version_2_store_keeps_every_row_and_its_layouts_name_their_designs(tm
 
 
 def test_a_failed_upgrade_leaves_the_version_2_store_as_it_was(tmp_path, monkeypatch):
-    from studio.evaluate import store as store_module
+    from studio.store import database as store_module
 
     path = tmp_path / "studio.sqlite"
     _v2_store(path, "d" * 64)

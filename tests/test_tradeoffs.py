@@ -15,7 +15,6 @@ from studio.cli import main
 from studio.design.design import parse_design
 from studio.design.space import LayoutSpace
 from studio.evaluate.evaluation import evaluate
-from studio.evaluate.store import Store
 from studio.optimize import OptimizeConfig, OptimizeError, run_optimization
 from studio.optimize.pareto import (
     ObjectivesError,
@@ -26,6 +25,7 @@ from studio.optimize.pareto import (
     parse_weights,
     reference_point,
 )
+from studio.store import Store
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -11,9 +11,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from studio.evaluate.saved import layout_names
-from studio.evaluate.store import Store
 from studio.evaluate.verdict import bootstrap_ci, verdict
+from studio.store import Store
+from studio.store.saved import layout_names
 
 ROOT = Path(__file__).resolve().parents[1]
 SENTENCE = re.compile(r"(?P<a>.+) is (?P<x>\d+) % (?P<dir>less|more) tiring than (?P<b>.+) "

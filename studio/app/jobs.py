@@ -37,8 +37,8 @@ from pathlib import Path
 from studio.design.design import TASK_BUILTINS, Design, builtin_design, design_from_data
 from studio.design.geometry import Layout
 from studio.errors import StudioError
-from studio.evaluate.store import Job, Store
 from studio.lifetime import starting_workers
+from studio.store import Job, Store
 
 KINDS = ("optimize", "compare", "report")
 REPORTS = "reports"           # sessions/reports/: the reports' HTML files
@@ -446,5 +446,5 @@ def elapsed_s(job: Job, now: float | None = None) -> float:
 
 
 def store_path(sessions_dir: str | os.PathLike | None) -> Path:
-    from studio.evaluate.store import DEFAULT_FILE, default_path
+    from studio.store import DEFAULT_FILE, default_path
     return default_path() if sessions_dir is None else Path(sessions_dir) / DEFAULT_FILE

@@ -52,7 +52,7 @@ class StudioApp:
         from studio.app.tabs import Tabs
         from studio.app.tabs.placement_folder import placed
         from studio.app.view import DEFAULT_VIEW, VIEWS, setup_lighting
-        from studio.evaluate.store import Store
+        from studio.store import Store
 
         self.sessions_dir = Path(sessions_dir) if sessions_dir is not None else None
         self.store = Store(store_path(sessions_dir))

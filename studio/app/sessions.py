@@ -28,7 +28,7 @@ from studio.design.design import (
 from studio.design.geometry import CANVAS, Canvas, Layout, LayoutError
 from studio.design.space import LayoutSpace
 from studio.errors import StudioError
-from studio.evaluate.names import design_name
+from studio.store.names import design_name
 
 FORMAT = "fatigue-studio-layout"
 VERSION = 2

@@ -37,7 +37,7 @@ from studio.design.design import Design, builtin_design
 from studio.design.geometry import Layout
 from studio.evaluate.evaluation import CellCost, Evaluation
 from studio.evaluate.population import DEFAULT_OBJECTIVE, Population
-from studio.evaluate.store import SavedLayout
+from studio.store import SavedLayout
 
 
 @dataclass

@@ -31,7 +31,6 @@ from studio.design.geometry import Layout
 from studio.design.task import Task
 from studio.evaluate.fingerprint import trial_fingerprint
 from studio.evaluate.prefix_tree import path_of
-from studio.evaluate.store import Store, TrialKey
 from studio.evaluate.tasks import (
     LayoutTrials,
     TaskCancelled,
@@ -45,6 +44,7 @@ from studio.evaluate.tasks import (
 from studio.evaluate.trial import TrialResult
 from studio.sim.scene import Scene
 from studio.sim.simulate import Controller
+from studio.store import Store, TrialKey
 
 #: Presses (button presses of all trials) below which starting local workers costs more
 #: than it saves: about 3 s to spawn two workers and build their scene and planner,

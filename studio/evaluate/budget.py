@@ -45,8 +45,8 @@ from studio.evaluate.evaluation import check_request as check_evaluation
 from studio.evaluate.evaluation import check_trials, get_user
 from studio.evaluate.population import Population, distinct_bodies, evaluate_populations
 from studio.evaluate.stats import OneSidedTest, smallest_one_sided_p, wilcoxon_greater
-from studio.evaluate.store import Store
 from studio.sim.scene import scene_for
+from studio.store import Store
 
 ALPHA = 0.05
 BUDGETS = ("max_effort", "max_worst", "min_success", "baseline", "min_endurance",

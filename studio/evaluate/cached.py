@@ -36,10 +36,10 @@ from studio.evaluate.evaluation import (
     summarize_trials,
 )
 from studio.evaluate.fingerprint import trial_fingerprint
-from studio.evaluate.store import Store, default_path
 from studio.evaluate.tasks import TrialSpec
 from studio.evaluate.trial import TrialResult
 from studio.sim.scene import Scene, scene_for
+from studio.store import Store, default_path
 
 _DEFAULT_STORES: dict[tuple[str, int], Store] = {}
 

@@ -41,13 +41,13 @@ from studio.evaluate.population import (
     distinct_bodies,
     evaluate_bodies,
 )
-from studio.evaluate.saved import layout_names, saved_cells
 from studio.evaluate.stats import FriedmanResult, PairTest, friedman, wilcoxon_pairs
-from studio.evaluate.store import Store
 from studio.evaluate.verdict import Verdict, verdict
 from studio.glossary import measure_note, measure_words, success_note
 from studio.outputs import output_problem
 from studio.sim.scene import scene_for
+from studio.store import Store
+from studio.store.saved import layout_names, saved_cells
 
 ALPHA = 0.05
 

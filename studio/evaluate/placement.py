@@ -29,10 +29,10 @@ from studio.design.design import Design, DesignError
 from studio.evaluate.batches import run_trials
 from studio.evaluate.evaluation import check_request, check_trials, summarize_trials
 from studio.evaluate.population import Population, body_of, distinct_bodies
-from studio.evaluate.store import Store
 from studio.evaluate.tasks import TaskCancelled, TrialSpec
 from studio.evaluate.trial import cost_sign
 from studio.glossary import measure_note, measure_words, placement_text
+from studio.store import Store
 
 AXIS_LABELS = {"distance": "distance in front of the eyes (m)",
                "up": "up: canvas centre above the eyes (m)",

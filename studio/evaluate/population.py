@@ -57,9 +57,9 @@ from studio.evaluate.evaluation import (
     design_ident,
     summarize_trials,
 )
-from studio.evaluate.store import Store
 from studio.evaluate.tasks import TaskCancelled, TrialSpec
 from studio.evaluate.trial import cost_sign
+from studio.store import Store
 
 DEFAULT_OBJECTIVE = OBJECTIVES[0]
 

@@ -37,9 +37,9 @@ from studio.evaluate.batches import (
 from studio.evaluate.evaluation import design_ident, summarize_trials
 from studio.evaluate.fingerprint import trial_fingerprint
 from studio.evaluate.population import Population, body_of, distinct_bodies
-from studio.evaluate.store import Store
 from studio.evaluate.tasks import TreeChunk, TrialSpec, context, tree_chunk
 from studio.evaluate.trial import TrialResult
+from studio.store import Store
 
 Layouts = list[tuple[int, ...]]
 Have = dict[tuple[int, ...], list[TrialResult]]

@@ -243,7 +243,7 @@ def run_optimization(config: OptimizeConfig, progress=None, cancel=None,
     """Run one method to its budget (or until ``cancel.is_set()``).
 
     progress(done, total, best_effort, best_layout) after each evaluation (total is
-    the budget). store: a ``studio.evaluate.store.Store`` for the evaluation cache, or None.
+    the budget). store: a ``studio.store.Store`` for the evaluation cache, or None.
     executor: where layouts are simulated (``studio.evaluate.executors``; None: this
     process, and local worker processes for the exhaustive search's prefix tree); the
     result is the same on every executor.
@@ -424,7 +424,7 @@ def cli_optimize(args) -> tuple[dict, str]:
 def _open_store():
     """The default evaluation store, when the store module is present (else None)."""
     try:
-        from studio.evaluate.store import Store
+        from studio.store import Store
     except ImportError:
         return None
     return Store()

@@ -456,7 +456,7 @@ class Objective:
                 "time": score.time_s if score.time_s is not None else float("nan"),
                 "neck": neck, "reach": reach}
 
-    # -- the evaluation store (studio.evaluate.store through studio.evaluate.cached) ------
+    # -- the evaluation store (studio.store through studio.evaluate.cached) ------
     def _from_store(self, layouts: list[tuple[int, ...]]) -> None:
         """Scores of layouts whose every trial is already in the store (no simulation)."""
         if self.store is None or self.population:     # score_population reads the store

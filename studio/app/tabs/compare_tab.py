@@ -26,8 +26,8 @@ from studio.app.tabs.layout_tab import error_markdown
 from studio.app.tabs.tab import Tab
 from studio.errors import StudioError
 from studio.evaluate.result_plots import comparison_box_figure
-from studio.evaluate.store import Job, StoreError
 from studio.glossary import COMPARABLE, DIRECTION, figure_note
+from studio.store import Job, StoreError
 
 DEFAULT_TRIALS = 10
 COSTMAP_TRIALS = 3            # the report's cost map: trials per cell (as `studio report`)

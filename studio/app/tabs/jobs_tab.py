@@ -28,7 +28,7 @@ from studio.app.plots import PLOT_CONFIG
 from studio.app.tabs.tab import Tab
 from studio.design.design import Design
 from studio.errors import StudioError
-from studio.evaluate.store import Job
+from studio.store import Job
 
 JOB_ROWS = 8                  # newest jobs shown
 FRONT_POINTS = 12             # front points a job row offers to load

@@ -33,8 +33,8 @@ from studio.errors import StudioError
 from studio.evaluate.comfort_measures import button_measures, measures
 from studio.evaluate.evaluation import costmap, costmap_task
 from studio.evaluate.population import body_of
-from studio.evaluate.store import Job
 from studio.glossary import DIRECTION, figure_note
+from studio.store import Job
 
 NO_CANDIDATES = "(none yet)"
 ERROR_COLOR = "#c0392b"

@@ -28,8 +28,8 @@ from studio.app.tabs.tab import Tab
 from studio.app.upload import CheckedUpload
 from studio.design.geometry import Layout
 from studio.errors import StudioError
-from studio.evaluate.names import design_name, second_name
-from studio.evaluate.store import SavedLayout, StoreError
+from studio.store import SavedLayout, StoreError
+from studio.store.names import design_name, second_name
 
 NO_LAYOUTS = "(none)"
 SAVE_CHOICES = ("Replace", "Keep both", "Cancel")

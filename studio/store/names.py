@@ -5,7 +5,7 @@ separators, no leading dot and no control characters; it is at most ``MAX_NAME_C
 characters after surrounding spaces are stripped, in Unicode NFC form (so "Büro" typed
 with a combining diaeresis is the same name as "Büro" typed with one key).
 
-The store's own ``sanitize_name`` (``studio.evaluate.store``) still admits ASCII only;
+The store's own ``sanitize_name`` (``studio.store``) still admits ASCII only;
 ``design_name`` is the rule it should adopt (then the studio can save "Büro").
 """
 

@@ -11,12 +11,12 @@ from __future__ import annotations
 from typing import Sequence
 
 from studio.design.geometry import LayoutError
-from studio.evaluate.store import Store, default_path
+from studio.store import Store, default_path
 
 
 def layout_names(layouts, design, store=None) -> list[str]:
     """How output names each layout: 'baseline (8,9,10)' when it is saved under a name on
-    this design in ``store`` (``studio.evaluate.store.Store``; the most recently updated
+    this design in ``store`` (``studio.store.Store``; the most recently updated
     name if several), else its cells '8,9,10'."""
     cells = [tuple(getattr(lay, "cells", lay)) for lay in layouts]
     saved: dict[tuple[int, ...], str] = {}
