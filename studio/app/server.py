@@ -45,6 +45,7 @@ class StudioApp:
         from studio.app import browser_fixes
         from studio.app.designform import Draft
         from studio.app.editing import default_layout
+        from studio.app.events import Events
         from studio.app.jobs import JobManager, store_path
         from studio.app.scenes import Scenes
         from studio.app.service import BlockCache, Worker, quiet_stdout
@@ -93,6 +94,7 @@ class StudioApp:
         self.server.initial_camera.position, self.server.initial_camera.look_at = VIEWS[DEFAULT_VIEW]
         self.server.initial_camera.up = (0.0, 0.0, 1.0)
         self.gui_status = gui.add_markdown("Scene: building the arm (a few seconds)...")
+        self.events = Events()          # what one tab tells the others (studio.app.events)
         self.tabs = Tabs(self)
         self.server.on_client_connect(lambda client: self.set_view(client, DEFAULT_VIEW))
         self._scene_thread = threading.Thread(target=self._load_scene, name="studio-scene",

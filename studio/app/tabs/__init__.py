@@ -11,8 +11,11 @@
 
 Every tab is a ``tab.Tab``. To add one: write ``tabs/<name>_tab.py`` with a ``Tab``
 subclass (its ``title``, ``icon``, ``build(gui)`` and the hooks it needs) and add one
-line to ``Tabs.__init__`` below, where it belongs in the page's order. Tabs reach each
-other as ``app.tabs.<name>``.
+line to ``Tabs.__init__`` below, where it belongs in the page's order. A tab tells the
+others what it did through ``app.events`` (``studio.app.events``) and asks only the editor
+(``app.editor``, the Layout tab) and the player (``app.player``, the Replay tab) for
+anything, through their Protocols in ``tab.py``; the server, which builds them, reaches
+every tab as ``app.tabs.<name>``.
 """
 
 from __future__ import annotations
@@ -41,6 +44,7 @@ class Tabs:
         self.jobs = JobsTab(app)
         self.compare = CompareTab(app)
         self.sessions = SessionsTab(app)
+        app.editor, app.player = self.layout, self.replay   # what other tabs may ask of them
         gui = app.server.gui
         group = gui.add_tab_group()
         for tab in self:

@@ -19,11 +19,11 @@ from pathlib import Path
 
 import viser
 
+from studio.app import events
 from studio.app.download import offer, where
-from studio.app.jobs import config_design, config_design_name, design_config
+from studio.app.jobs import FINAL, config_design, config_design_name, design_config
 from studio.app.plots import PLOT_CONFIG, TOOLBAR_PX, empty_figure
-from studio.app.tabs.layout_tab import error_markdown
-from studio.app.tabs.tab import Tab
+from studio.app.tabs.tab import Tab, error_markdown
 from studio.errors import StudioError
 from studio.evaluate.result_plots import comparison_box_figure
 from studio.glossary import COMPARABLE, DIRECTION, figure_note
@@ -39,6 +39,10 @@ class CompareTab(Tab):
 
     def __init__(self, app):
         super().__init__(app)
+        app.events.on(events.LAYOUTS_SAVED, lambda select=None: self.redraw_layouts())
+        app.events.on(events.DESIGN_REPLACED, self.redraw_layouts)
+        app.events.on(events.OBJECTIVE_CHANGED, self.redraw_layouts)
+        app.events.on(events.JOB_SHOWN, self._on_job)
         self.boxes: dict[str, object] = {}      # saved layout name -> its checkbox
         self.shown: int | None = None           # the comparison job on screen
         self.report: Job | None = None          # the last finished report job
@@ -148,8 +152,15 @@ class CompareTab(Tab):
         self.gui_result.content = (f"Comparing {', '.join(config['names'])} on design "
                                    f"'{design.name}' over {trials} trials (job {job_id}; "
                                    "progress in the Jobs tab)...")
-        app.tabs.jobs.refresh()
+        app.events.emit(events.JOB_STARTED)
         return job_id
+
+    def _on_job(self, job: Job) -> None:
+        """A job's row changed: a finished comparison or report is shown here."""
+        if job.kind == "compare" and job.status == "done":
+            self.job_done(job)
+        if job.kind == "report" and job.status in FINAL:
+            self.report_done(job)
 
     def job_done(self, job: Job) -> None:
         """A comparison job finished (the Jobs tab's poller): show it if it is the one asked for."""
@@ -228,7 +239,7 @@ class CompareTab(Tab):
             self.gui_download.visible = False
         self.gui_report.content = (f"Making the report of comparison {job_id} (job {report_id}; "
                                    "progress in the Jobs tab)...")
-        app.tabs.jobs.refresh()
+        app.events.emit(events.JOB_STARTED)
         return report_id
 
     def report_done(self, job: Job) -> None:

@@ -24,11 +24,11 @@ from typing import Callable
 
 import viser
 
+from studio.app import events
 from studio.app.designfile import design_text, file_name, read_design
 from studio.app.designform import CANVAS_KEYS, RANGE_PARTS, Draft, form_words
 from studio.app.download import offer, where
-from studio.app.tabs.layout_tab import error_markdown
-from studio.app.tabs.tab import Tab
+from studio.app.tabs.tab import Tab, error_markdown
 from studio.app.upload import CheckedUpload
 from studio.design.design import (
     BUILTIN,
@@ -82,6 +82,8 @@ class DesignTab(Tab):
 
     def __init__(self, app):
         super().__init__(app)
+        app.events.on(events.DESIGN_SHOWN, self._on_design_shown)
+        app.events.on(events.LAYOUTS_SAVED, lambda select=None: self.refresh_designs())
         self.button = 0              # the button the Buttons folder shows
         self.sequence = 0            # the sequence the Task folder shows
         self.designs: dict[str, object] = {}   # label in the Designs list -> hash or built-in name
@@ -213,6 +215,11 @@ class DesignTab(Tab):
         return cb
 
     # -- showing ---------------------------------------------------------------------------
+    def _on_design_shown(self, from_form: bool) -> None:
+        if not from_form:            # the form keeps what is typed there
+            self.redraw_form()
+        self.redraw_summary()
+
     def redraw_form(self) -> None:
         """Every field from the draft (after an open, a switch or an undo; under the lock)."""
         with self.app.lock:
@@ -360,7 +367,7 @@ class DesignTab(Tab):
             self.redraw_summary()
             self.app.check_design()
         if design != current:
-            self.app.tabs.layout.set_design(design, from_form=True)
+            self.app.editor.set_design(design, from_form=True)
         return True
 
     def set_name(self, name) -> bool:
@@ -479,7 +486,7 @@ class DesignTab(Tab):
         """Make ``design`` the session's (the form, the scene and the layout follow)."""
         with self.app.lock:
             self.button = self.sequence = 0
-            self.app.tabs.layout.set_design(design, source=source)
+            self.app.editor.set_design(design, source=source)
             self.gui_file_message.content = message or f"Opened design '{design.name}'."
             label = self.label_of(design)
             if label is not None:

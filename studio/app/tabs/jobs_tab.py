@@ -16,6 +16,7 @@ import traceback
 
 import viser
 
+from studio.app import events
 from studio.app.jobs import (
     FINAL,
     config_design,
@@ -57,6 +58,8 @@ class JobsTab(Tab):
 
     def __init__(self, app):
         super().__init__(app)
+        app.events.on(events.JOB_STARTED, self.refresh)
+        app.events.on(events.OBJECTIVE_CHANGED, self.redraw_methods)
         self.rows: dict[int, dict] = {}          # job id -> its GUI handles
         self.shown: dict[int, tuple] = {}        # job id -> what its row shows now
 
@@ -209,18 +212,10 @@ class JobsTab(Tab):
                     row["group"].options = actions
                 row["group"].visible = bool(actions)
                 self.shown[job.id] = snap       # after the row: whoever sees it sees the row
-                if job.kind == "compare" and job.status == "done":
-                    app.tabs.compare.job_done(job)
-                if job.kind == "report" and job.status in FINAL:
-                    app.tabs.compare.report_done(job)
+                app.events.emit(events.JOB_SHOWN, job=job)
                 if (job.kind == "optimize" and job.status == "done"
                         and (job.result or {}).get("front") and "front" not in row):
                     self._add_front(row, job)
-                if job.kind == "optimize" and job.status == "done" and job.best_layout is not None:
-                    try:
-                        app.tabs.layout.add_candidate(job, config_design(job.config))
-                    except StudioError:
-                        pass                   # a row whose design cannot be read: no candidate
 
     def _add_front(self, row: dict, job: Job) -> None:
         """A done job with a Pareto front (``optimize --objectives``): its front plotted by
@@ -252,7 +247,7 @@ class JobsTab(Tab):
             if p.get("placement") and design.placement_ranges:
                 design = design.at(p["placement"])
             text = ",".join(map(str, cells))
-            self.app.tabs.layout.load_layout(cells, design, f"Loaded point {index + 1} of job "
+            self.app.editor.load_layout(cells, design, f"Loaded point {index + 1} of job "
                                                             f"{job_id}'s front: {text}.")
         except StudioError as exc:
             self.gui_message.content = f"**Not loaded:** {exc}"
@@ -303,7 +298,7 @@ class JobsTab(Tab):
         cells, design = found
         text = ",".join(map(str, cells))
         try:
-            self.app.tabs.layout.load_layout(cells, design, f"Loaded the best layout of job "
+            self.app.editor.load_layout(cells, design, f"Loaded the best layout of job "
                                                             f"{job_id}: {text}.")
         except StudioError as exc:
             self.gui_message.content = f"**Not loaded:** {exc}"
@@ -322,7 +317,7 @@ class JobsTab(Tab):
         self.app.store.save_layout(name, cells, design, f"best layout of job {job_id}, "
                                                         f"F = {job.best_effort:.3f}")
         self.gui_message.content = f"Saved job {job_id}'s layout as '{name}' (Saved layouts)."
-        self.app.tabs.sessions.refresh_layouts()
+        self.app.events.emit(events.LAYOUTS_SAVED)
 
 
 def population_line(design: Design, objective: str) -> str:

@@ -15,14 +15,16 @@ from __future__ import annotations
 
 import viser
 
+from studio.app import events
 from studio.app.designform import Draft
 from studio.app.editing import DropRefused, cell_at, layout_for_design, move_button
 from studio.app.endurance_markdown import F_UNIT, endurance_lines
+from studio.app.jobs import config_design
 from studio.app.service import PeopleResult, Result, compute_people, prefetch_jobs
 from studio.app.state import Candidate
 from studio.app.tabs.people_folder import PeopleFolder
 from studio.app.tabs.placement_folder import PlacementFolder, placed
-from studio.app.tabs.tab import Tab
+from studio.app.tabs.tab import Tab, error_markdown
 from studio.app.trial_replay import legend_css
 from studio.app.view import VIEWS
 from studio.design.comfort import NECK_SOURCE, REACH_SOURCE
@@ -37,12 +39,6 @@ from studio.glossary import DIRECTION, figure_note
 from studio.store import Job
 
 NO_CANDIDATES = "(none yet)"
-ERROR_COLOR = "#c0392b"
-
-
-def error_markdown(text: str) -> str:
-    """Markdown for a refusal or failure: bold, in red."""
-    return f"<span style='color:{ERROR_COLOR}'>**{text}**</span>"
 
 
 def picker_label(design: Design, k: int) -> str:
@@ -63,6 +59,11 @@ class LayoutTab(Tab):
     icon = viser.Icon.LAYOUT_GRID
 
     # -- GUI -------------------------------------------------------------------------------
+
+    def __init__(self, app):
+        super().__init__(app)
+        app.events.on(events.JOB_SHOWN, self._on_job)
+
     def build(self, gui) -> None:
         st = self.app.state
         with gui.add_folder("Buttons"):
@@ -159,7 +160,7 @@ class LayoutTab(Tab):
                 self.say(f"Refused: {exc}.", "error")
                 self.redraw_editor()
                 if app.view is not None:
-                    app.view.set_layout(st.layout, app.tabs.replay.button_states())
+                    app.view.set_layout(st.layout, app.player.button_states())
                 return False
             st.last_moved = button
             self._set_layout(new, st.design)
@@ -187,7 +188,7 @@ class LayoutTab(Tab):
             cell = cell_at(app.view.canvas, uv) if app.view is not None else None
             if cell is not None and button < len(app.state.layout) \
                     and cell == app.state.layout.cells[button]:
-                app.view.set_layout(app.state.layout, app.tabs.replay.button_states())  # snap back
+                app.view.set_layout(app.state.layout, app.player.button_states())  # snap back
                 return
             self.move(button, cell)
 
@@ -231,15 +232,13 @@ class LayoutTab(Tab):
                 self.redraw_pickers()
                 self.people.redraw()
             self.placement.redraw()
-            if not from_form:
-                app.tabs.design.redraw_form()
-            app.tabs.design.redraw_summary()
+            app.events.emit(events.DESIGN_SHOWN, from_form=from_form)
             self._set_layout(layout, design, push=False, force=not same)
             if message:
                 self.say(message)
             app.check_design()
             if not same:
-                app.tabs.compare.redraw_layouts()
+                app.events.emit(events.DESIGN_REPLACED)
                 if st.show_costmap:
                     self._start_costmap()
 
@@ -354,9 +353,9 @@ class LayoutTab(Tab):
             self.gui_measures.content = measures_markdown(out, st.design, st.selected, who)
             st.evaluation = out.evaluation
             if st.replay_user == "planner":
-                app.tabs.replay.set_replay(out.replay)
+                app.player.set_replay(out.replay)
             else:
-                app.tabs.replay.request_replay(st.replay_user)
+                app.player.request_replay(st.replay_user)
         if st.show_costmap and not self._costmap_shown():
             self._start_costmap()
         else:
@@ -430,6 +429,14 @@ class LayoutTab(Tab):
             self.gui_costmap_legend.content = ""
 
     # -- candidates (best layouts of finished jobs) ---------------------------------------
+    def _on_job(self, job: Job) -> None:
+        """A finished optimization's best layout joins the candidates."""
+        if job.kind == "optimize" and job.status == "done" and job.best_layout is not None:
+            try:
+                self.add_candidate(job, config_design(job.config))
+            except StudioError:
+                pass                   # a row whose design cannot be read: no candidate
+
     def add_candidate(self, job: Job, design: Design) -> None:
         """Offer a finished optimization job's best layout (call under the lock)."""
         st = self.app.state

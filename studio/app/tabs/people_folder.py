@@ -13,6 +13,7 @@ tab reports.
 
 from __future__ import annotations
 
+from studio.app import events
 from studio.app.designform import form_words
 from studio.app.people_form import (
     ARMS,
@@ -26,12 +27,12 @@ from studio.app.people_form import (
     population_markdown,
     remove_person,
 )
+from studio.app.tabs.tab import error_markdown
 from studio.design.design import DesignError
 from studio.evaluate.population import OBJECTIVES
 from studio.evaluate.population import body_of as same_body
 
 PEOPLE_ACTIONS = ("Add person", "Remove person")
-ERROR_COLOR = "#c0392b"
 
 
 class PeopleFolder:
@@ -91,8 +92,7 @@ class PeopleFolder:
     def say(self, text: str, level: str = "info") -> None:
         """The folder's notice (under the lock)."""
         self.app.state.people_message = text
-        self.gui_message.content = (f"<span style='color:{ERROR_COLOR}'>**{text}**</span>"
-                                    if level == "error" else text)
+        self.gui_message.content = error_markdown(text) if level == "error" else text
 
     def redraw(self) -> None:
         """The dropdown, the selected body and the population (under the lock)."""
@@ -135,8 +135,7 @@ class PeopleFolder:
                 return False
             self.app.state.objective = objective
             self.redraw_population()
-            self.app.tabs.jobs.redraw_methods()
-            self.app.tabs.compare.redraw_layouts()
+            self.app.events.emit(events.OBJECTIVE_CHANGED)
             return True
 
     def add(self, new: NewPerson) -> bool:

@@ -332,7 +332,7 @@ class ReplayTab(Tab):
             st.replay_user = user
             if user == "planner":
                 if st.evaluation_key == st.key:
-                    app.tabs.layout.request_evaluation()
+                    app.editor.request_evaluation()
                 return
         self.request_replay(user)
 

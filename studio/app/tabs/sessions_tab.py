@@ -20,11 +20,11 @@ from pathlib import Path
 
 import viser
 
+from studio.app import events
 from studio.app.download import offer, where
 from studio.app.sessions import ImportRefused, export_text, parse_layout
 from studio.app.state import PendingSave
-from studio.app.tabs.layout_tab import error_markdown
-from studio.app.tabs.tab import Tab
+from studio.app.tabs.tab import Tab, error_markdown
 from studio.app.upload import CheckedUpload
 from studio.design.geometry import Layout
 from studio.errors import StudioError
@@ -49,6 +49,11 @@ class SessionsTab(Tab):
     export_preview = None          # the handle of the exported .glb drawn in the 3D view
 
     # -- GUI -------------------------------------------------------------------------------
+
+    def __init__(self, app):
+        super().__init__(app)
+        app.events.on(events.LAYOUTS_SAVED, self._show_layouts)
+
     def build(self, gui) -> None:
         with gui.add_folder("Save the layout on screen"):
             self.gui_name = gui.add_text("Name", "my layout",
@@ -92,7 +97,12 @@ class SessionsTab(Tab):
         self.gui_message.content = error_markdown(text) if error else text
 
     def refresh_layouts(self, select: str | None = None) -> None:
-        """The saved layouts in the dropdown (and the Compare tab's checkboxes)."""
+        """Saved layouts changed: this tab's dropdown (showing ``select``) and every tab that
+        lists them follow (``events.LAYOUTS_SAVED``)."""
+        self.app.events.emit(events.LAYOUTS_SAVED, select=select)
+
+    def _show_layouts(self, select: str | None = None) -> None:
+        """The saved layouts in the dropdown."""
         layouts = self.app.store.list_layouts()
         names = tuple(d.name for d in layouts) or (NO_LAYOUTS,)
         self.gui_layouts.options = names
@@ -100,8 +110,6 @@ class SessionsTab(Tab):
             self.gui_layouts.value = select
         elif self.gui_layouts.value not in names:
             self.gui_layouts.value = names[0]
-        self.app.tabs.compare.redraw_layouts()
-        self.app.tabs.design.refresh_designs()
 
     def _on_layout_action(self, ev) -> None:
         name = self.gui_layouts.value
@@ -183,7 +191,7 @@ class SessionsTab(Tab):
         try:
             d = self.app.store.get_layout(name)
             design = self._design_of(d)
-            self.app.tabs.layout.load_layout(d.layout, design, f"Loaded layout '{d.name}'.")
+            self.app.editor.load_layout(d.layout, design, f"Loaded layout '{d.name}'.")
         except StudioError as exc:
             self.say(f"Not loaded: {exc}", error=True)
             return False
@@ -348,7 +356,7 @@ class SessionsTab(Tab):
         except ImportRefused as exc:
             self.say(f"Import refused: {exc}. Nothing was changed.", error=True)
             return False
-        self.app.tabs.layout.load_layout(imp.layout.cells, imp.design,
+        self.app.editor.load_layout(imp.layout.cells, imp.design,
                                          f"Imported layout '{imp.name}'.")
         self.gui_name.value = imp.name
         self.gui_notes.value = imp.notes
