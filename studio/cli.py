@@ -376,17 +376,19 @@ def _population_lines(pop, objective: str, model: str = "3cc-r") -> list[str]:
 
 
 def cmd_evaluate(args):
-    from studio.evaluate.comfort import add_measures, button_line, measure_lines
+    from studio.evaluate.comfort_measures import add_measures, button_line, measure_lines
     from studio.evaluate.endurance_words import endurance_lines
-    from studio.evaluate.evaluation import check_request, get_user, person_scene
+    from studio.evaluate.evaluation import check_request, get_user
     from studio.evaluate.population import distinct_bodies, evaluate_population
-    from studio.evaluate.saved import saved_cells
+    from studio.glossary import placement_text
     from studio.progress import Progress
+    from studio.sim.scene import scene_for
+    from studio.store.saved import saved_cells
 
     design = design_of(args)
     layout, task, _ = check_request(saved_cells([args.layout], design)[0], design, args.trials,
                                     args.effort)
-    get_user(args.user, person_scene(task, design.people[0]))   # a bad user fails before the bar
+    get_user(args.user, scene_for(task, design.people[0]))   # a bad user fails before the bar
     with executor_from_args(args) as executor, \
             Progress("evaluate", total=args.trials * len(distinct_bodies(design)),
                      unit="trial") as bar:
@@ -428,8 +430,7 @@ def cmd_evaluate(args):
     payload["wall_s"] = wall
     if design.placement:            # a design with [canvas] ranges: where the canvas was
         payload["placement"] = design.placement
-        lines.insert(1, "placement " + ", ".join(f"{k} = {v:g} {_PLACEMENT_UNITS[k]}"
-                                                 for k, v in design.placement.items()))
+        lines.insert(1, "placement " + placement_text(design.placement))
     return payload, "\n".join(lines)
 
 
@@ -439,7 +440,6 @@ def _ce_zero() -> str:
     return (f"  (the shoulder's load stayed below Consumed Endurance's {CE_THRESHOLD * 100:g} % "
             "threshold: Rohmert's curve predicts no fatigue there, so CE counts nothing)")
 
-_PLACEMENT_UNITS = {"distance": "m", "up": "m", "right": "m", "tilt": "deg"}
 
 
 def _grid_text(cells, canvas, forbidden=()) -> list[str]:
@@ -467,14 +467,15 @@ def _grid_text(cells, canvas, forbidden=()) -> list[str]:
 def cmd_costmap(args):
     from dataclasses import asdict
 
-    from studio.evaluate.evaluation import costmap_png, costmap_task, get_user, person_scene
+    from studio.evaluate.evaluation import costmap_png, costmap_task, get_user
     from studio.evaluate.population import costmap_population, distinct_bodies
     from studio.glossary import measure_words
     from studio.progress import Progress
+    from studio.sim.scene import scene_for
 
     design = design_of(args)
     task = costmap_task(design, args.button)
-    get_user(args.user, person_scene(task, design.people[0]))  # a bad user fails before any work
+    get_user(args.user, scene_for(task, design.people[0]))  # a bad user fails before any work
     n = design.n_cells
     several = len(design.people) > 1
     with executor_from_args(args) as executor, \
@@ -542,7 +543,7 @@ def cmd_export(args):
     """`export`: the layout as .glb (``studio.design.export_glb``) or the layout JSON."""
     from studio.design.export_glb import FRAME, layout_glb, panel_pose
     from studio.design.space import LayoutSpace
-    from studio.evaluate.saved import saved_cells
+    from studio.store.saved import saved_cells
 
     design = design_of(args)
     cells = LayoutSpace(design).parse(saved_cells([args.layout], design)[0])

@@ -18,7 +18,7 @@ both are that person's F).
 
 The page needs no network: plotly's script is embedded once (``plotly.offline.get_plotlyjs``),
 the layouts are inline SVG, nothing is loaded from a URL. Numbers and tests come from the
-evaluation and compare modules; the figures from ``studio.evaluate.figures``.
+evaluation and compare modules; the figures from ``studio.evaluate.result_plots``.
 """
 
 from __future__ import annotations
@@ -36,7 +36,7 @@ from studio.design.describe import check_report
 from studio.design.design import Design, builtin_design
 from studio.design.geometry import Layout
 from studio.errors import StudioError
-from studio.evaluate.comfort import button_measures, population_measures
+from studio.evaluate.comfort_measures import button_measures, population_measures
 from studio.evaluate.compare import (
     ALPHA,
     Comparison,
@@ -52,10 +52,8 @@ from studio.evaluate.evaluation import (
     check_trials,
     costmap_task,
     get_user,
-    person_scene,
 )
 from studio.evaluate.evaluation import check_request as check_evaluation
-from studio.evaluate.figures import comparison_box_figure, costmap_figure
 from studio.evaluate.population import (
     DEFAULT_OBJECTIVE,
     Population,
@@ -65,10 +63,12 @@ from studio.evaluate.population import (
     distinct_bodies,
     evaluate_population,
 )
-from studio.evaluate.store import Store
+from studio.evaluate.result_plots import comparison_box_figure, costmap_figure
 from studio.glossary import figure_note, measure_words, success_note
 from studio.outputs import SAME_KIND
 from studio.provenance import git_commit, machine, versions
+from studio.sim.scene import scene_for
+from studio.store import Store
 
 SECTIONS = ("summary", "layouts", "comparison", "boxplots", "costmap", "design", "people",
             "provenance")
@@ -187,7 +187,7 @@ def check_request(layouts: Sequence[Layout | str | tuple], design: Design | None
         out = [check_evaluation(layouts[0], design, trials, "3cc-r")[0]]
     else:
         out = check_layouts(layouts, design)
-    get_user(user, person_scene(costmap_task(design), design.people[0]))
+    get_user(user, scene_for(costmap_task(design), design.people[0]))
     names = tuple(names) if names else tuple(str(lay) for lay in out)
     if len(names) != len(out) or len(set(names)) != len(names):
         raise ReportError(f"{len(names)} names for {len(out)} layouts; expected one distinct "

@@ -45,14 +45,15 @@ class StudioApp:
         from studio.app import browser_fixes
         from studio.app.designform import Draft
         from studio.app.editing import default_layout
+        from studio.app.events import Events
         from studio.app.jobs import JobManager, store_path
         from studio.app.scenes import Scenes
         from studio.app.service import BlockCache, Worker, quiet_stdout
         from studio.app.state import StudioState
         from studio.app.tabs import Tabs
-        from studio.app.tabs.placement import placed
+        from studio.app.tabs.placement_folder import placed
         from studio.app.view import DEFAULT_VIEW, VIEWS, setup_lighting
-        from studio.evaluate.store import Store
+        from studio.store import Store
 
         self.sessions_dir = Path(sessions_dir) if sessions_dir is not None else None
         self.store = Store(store_path(sessions_dir))
@@ -93,6 +94,7 @@ class StudioApp:
         self.server.initial_camera.position, self.server.initial_camera.look_at = VIEWS[DEFAULT_VIEW]
         self.server.initial_camera.up = (0.0, 0.0, 1.0)
         self.gui_status = gui.add_markdown("Scene: building the arm (a few seconds)...")
+        self.events = Events()          # what one tab tells the others (studio.app.events)
         self.tabs = Tabs(self)
         self.server.on_client_connect(lambda client: self.set_view(client, DEFAULT_VIEW))
         self._scene_thread = threading.Thread(target=self._load_scene, name="studio-scene",

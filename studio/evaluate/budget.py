@@ -21,7 +21,7 @@ max_time        the task's completion time, seconds (share-weighted    value <= 
                 mean over people of the mean over trials)
 max_neck_       the largest excess of the head pitch or yaw needed     value <= limit
 excess          to look at a button over its comfortable range,
-                degrees (``studio.evaluate.comfort``)
+                degrees (``studio.evaluate.comfort_measures``)
 ==============  =====================================================  ==================
 
 ``margin`` is always value - limit. F is the sum of C_eff over a trial (3CC-r). Every
@@ -42,10 +42,11 @@ from studio.design.design import Design, builtin_design
 from studio.design.geometry import Layout
 from studio.errors import StudioError
 from studio.evaluate.evaluation import check_request as check_evaluation
-from studio.evaluate.evaluation import check_trials, get_user, person_scene
+from studio.evaluate.evaluation import check_trials, get_user
 from studio.evaluate.population import Population, distinct_bodies, evaluate_populations
 from studio.evaluate.stats import OneSidedTest, smallest_one_sided_p, wilcoxon_greater
-from studio.evaluate.store import Store
+from studio.sim.scene import scene_for
+from studio.store import Store
 
 ALPHA = 0.05
 BUDGETS = ("max_effort", "max_worst", "min_success", "baseline", "min_endurance",
@@ -202,8 +203,8 @@ class CheckResult:
 
     @property
     def measures(self) -> dict:
-        """The layout's time, neck and reach (``studio.evaluate.comfort``), the population's."""
-        from studio.evaluate.comfort import population_measures
+        """The layout's time, neck and reach (``studio.evaluate.comfort_measures``), the population's."""
+        from studio.evaluate.comfort_measures import population_measures
 
         return population_measures(self.layout, self.design.canvas)[0]
 
@@ -227,7 +228,7 @@ def check_request(layout: Layout | str | tuple, baseline: Layout | str | tuple |
     if baseline is not None and baseline.cells == layout.cells:
         raise BudgetError(f"--baseline {baseline} is the layout itself; expected a different "
                           "layout to compare against")
-    get_user(user, person_scene(task, design.people[0]))
+    get_user(user, scene_for(task, design.people[0]))
     return design, layout, baseline, trials
 
 
@@ -282,7 +283,7 @@ def judge(layout: Population, baseline: Population | None, budgets: Budgets,
 def _measure_budgets(layout: Population, budgets: Budgets, canvas) -> list[BudgetResult]:
     """max_time (population's completion time) and max_neck_excess (the layout's)."""
     from studio.design.geometry import CANVAS
-    from studio.evaluate.comfort import population_measures
+    from studio.evaluate.comfort_measures import population_measures
 
     m, _ = population_measures(layout, canvas if canvas is not None else CANVAS)
     out = []

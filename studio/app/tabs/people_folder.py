@@ -4,7 +4,7 @@ objective, and each person's F beside the population figure.
 It sits in the Layout tab, not a tab of its own, because what it changes is shown there:
 the editor's F (the selected person's), the 3D view (their arm: side and length) and the
 cost-map overlay (theirs); a separate tab would hide all three while choosing. Adding or
-removing a person makes a new design (``studio.app.people``: validated by the design's
+removing a person makes a new design (``studio.app.people_form``: validated by the design's
 own reader, a bad value refused with its one line and nothing changed) that the Layout
 tab's ``set_design`` takes, as a Design-tab edit. The objective (mean | worst) is the
 session's: the population figure here, and what the Jobs tab optimizes and the Compare
@@ -13,8 +13,9 @@ tab reports.
 
 from __future__ import annotations
 
+from studio.app import events
 from studio.app.designform import form_words
-from studio.app.people import (
+from studio.app.people_form import (
     ARMS,
     SEXES,
     NewPerson,
@@ -26,12 +27,12 @@ from studio.app.people import (
     population_markdown,
     remove_person,
 )
+from studio.app.tabs.tab import error_markdown
 from studio.design.design import DesignError
 from studio.evaluate.population import OBJECTIVES
 from studio.evaluate.population import body_of as same_body
 
 PEOPLE_ACTIONS = ("Add person", "Remove person")
-ERROR_COLOR = "#c0392b"
 
 
 class PeopleFolder:
@@ -91,8 +92,7 @@ class PeopleFolder:
     def say(self, text: str, level: str = "info") -> None:
         """The folder's notice (under the lock)."""
         self.app.state.people_message = text
-        self.gui_message.content = (f"<span style='color:{ERROR_COLOR}'>**{text}**</span>"
-                                    if level == "error" else text)
+        self.gui_message.content = error_markdown(text) if level == "error" else text
 
     def redraw(self) -> None:
         """The dropdown, the selected body and the population (under the lock)."""
@@ -135,8 +135,7 @@ class PeopleFolder:
                 return False
             self.app.state.objective = objective
             self.redraw_population()
-            self.app.tabs.jobs.redraw_methods()
-            self.app.tabs.compare.redraw_layouts()
+            self.app.events.emit(events.OBJECTIVE_CHANGED)
             return True
 
     def add(self, new: NewPerson) -> bool:
@@ -144,13 +143,13 @@ class PeopleFolder:
         with self.app.lock:
             st = self.app.state
             try:
-                design = add_person(st.design, new, st.design_source)
+                design = add_person(st.ranged or st.design, new, st.design_source)
             except DesignError as exc:        # named as the People list shows them
                 names = [p.name for p in st.design.people] + [str(new.name).strip()]
                 self.say(f"Not added: {form_words(str(exc), st.design.name, people=names)}",
                          "error")
                 return False
-            self.tab.set_design(design)
+            self.tab.set_design(design, keep_placement=True)
             self.select(len(design.people) - 1)
             self.say(f"Added {design.people[-1].name!r}: design hash {design.hash}.")
             return True
@@ -159,14 +158,14 @@ class PeopleFolder:
         with self.app.lock:
             st = self.app.state
             try:
-                design = remove_person(st.design, index, st.design_source)
+                design = remove_person(st.ranged or st.design, index, st.design_source)
             except DesignError as exc:
                 names = [p.name for p in st.design.people]
                 self.say(f"Not removed: {form_words(str(exc), st.design.name, people=names)}",
                          "error")
                 return False
             gone = st.design.people[index].name
-            self.tab.set_design(design)
+            self.tab.set_design(design, keep_placement=True)
             self.say(f"Removed {gone!r}: design hash {design.hash}.")
             return True
 

@@ -16,7 +16,7 @@ import traceback
 
 import viser
 
-from studio.app.figures import PLOT_CONFIG
+from studio.app import events
 from studio.app.jobs import (
     FINAL,
     config_design,
@@ -25,10 +25,11 @@ from studio.app.jobs import (
     elapsed_s,
     job_methods,
 )
-from studio.app.tabs.base import Tab
+from studio.app.plots import PLOT_CONFIG
+from studio.app.tabs.tab import Tab
 from studio.design.design import Design
 from studio.errors import StudioError
-from studio.evaluate.store import Job
+from studio.store import Job
 
 JOB_ROWS = 8                  # newest jobs shown
 FRONT_POINTS = 12             # front points a job row offers to load
@@ -57,6 +58,8 @@ class JobsTab(Tab):
 
     def __init__(self, app):
         super().__init__(app)
+        app.events.on(events.JOB_STARTED, self.refresh)
+        app.events.on(events.OBJECTIVE_CHANGED, self.redraw_methods)
         self.rows: dict[int, dict] = {}          # job id -> its GUI handles
         self.shown: dict[int, tuple] = {}        # job id -> what its row shows now
 
@@ -75,22 +78,41 @@ class JobsTab(Tab):
                 "Front of (optional)", "",
                 hint="e.g. effort,time or effort,time,neck: the job also finds the Pareto "
                      "front of these measures (exhaustive or bo; all lower is better)")
+            self.gui_placements = gui.add_checkbox(
+                "Search placements too", True, visible=False,
+                hint="the design's [canvas] ranges leave the panel's placement open: search "
+                     "where it floats and where its buttons go together (off: only the "
+                     "placement in use)")
+            self.gui_placements.on_update(lambda ev: self.redraw_methods())
             self.gui_start = gui.add_button("Start job", icon=viser.Icon.PLAYER_PLAY)
             self.gui_start.on_click(lambda ev: self.start_job())
             self.gui_message = gui.add_markdown("")
         self.gui_jobs = gui.add_folder("Jobs (newest first)")
         self.redraw_methods()
 
+    def job_design(self) -> Design:
+        """What a new job optimizes: the session's design, or, for a design with [canvas]
+        ranges and *Search placements too* ticked, the ranged design (every placement)."""
+        st = self.app.state
+        return st.ranged if st.ranged is not None and self.gui_placements.value else st.design
+
     def redraw_methods(self, methods: tuple[str, ...] | None = None) -> None:
         """The design and its methods (``job_methods``, or as given: the design worker
-        finds them); keeps the chosen method if it runs on the design."""
-        design = self.app.state.design
+        finds them for the session's design); keeps the chosen method if it runs on the
+        design."""
+        ranged = self.app.state.ranged is not None
+        self.gui_placements.visible = ranged
+        design = self.job_design()
+        if design is not self.app.state.design:
+            methods = None                   # the worker's are of the placed design
         methods = (job_methods(design) if methods is None else methods) or (NO_METHODS,)
         current = self.gui_method.value
         self.gui_method.options = methods
         self.gui_method.value = current if current in methods else methods[0]
+        where = (f", over its {len(design.placements())} placements" if design.placement_ranges
+                 else "")
         self.gui_design.content = (f"Optimizes design **{design.name}** ({design.n_buttons} "
-                                   "buttons) with the planner user, seed 0"
+                                   f"buttons{where}) with the planner user, seed 0"
                                    + population_line(design, self.app.state.objective) + ".")
         self.redraw_method_help()
 
@@ -117,7 +139,7 @@ class JobsTab(Tab):
         refused."""
         from studio.optimize.pareto import ObjectivesError, parse_objectives
         method = method or self.gui_method.value
-        design = design or self.app.state.design
+        design = design or self.job_design()
         objective = objective or self.app.state.objective
         if budget is None:
             budget = int(self.gui_budget.value) or None
@@ -190,18 +212,10 @@ class JobsTab(Tab):
                     row["group"].options = actions
                 row["group"].visible = bool(actions)
                 self.shown[job.id] = snap       # after the row: whoever sees it sees the row
-                if job.kind == "compare" and job.status == "done":
-                    app.tabs.compare.job_done(job)
-                if job.kind == "report" and job.status in FINAL:
-                    app.tabs.compare.report_done(job)
+                app.events.emit(events.JOB_SHOWN, job=job)
                 if (job.kind == "optimize" and job.status == "done"
                         and (job.result or {}).get("front") and "front" not in row):
                     self._add_front(row, job)
-                if job.kind == "optimize" and job.status == "done" and job.best_layout is not None:
-                    try:
-                        app.tabs.layout.add_candidate(job, config_design(job.config))
-                    except StudioError:
-                        pass                   # a row whose design cannot be read: no candidate
 
     def _add_front(self, row: dict, job: Job) -> None:
         """A done job with a Pareto front (``optimize --objectives``): its front plotted by
@@ -233,7 +247,7 @@ class JobsTab(Tab):
             if p.get("placement") and design.placement_ranges:
                 design = design.at(p["placement"])
             text = ",".join(map(str, cells))
-            self.app.tabs.layout.load_layout(cells, design, f"Loaded point {index + 1} of job "
+            self.app.editor.load_layout(cells, design, f"Loaded point {index + 1} of job "
                                                             f"{job_id}'s front: {text}.")
         except StudioError as exc:
             self.gui_message.content = f"**Not loaded:** {exc}"
@@ -267,7 +281,11 @@ class JobsTab(Tab):
             self.gui_message.content = f"Job {job_id} has no layout yet."
             return None
         try:
-            return tuple(job.best_layout), config_design(job.config)
+            design = config_design(job.config)
+            placement = (job.result or {}).get("placement")
+            if placement and design.placement_ranges:   # a search over placements: its best
+                design = design.at(placement)
+            return tuple(job.best_layout), design
         except StudioError as exc:
             self.gui_message.content = f"**Job {job_id}'s design cannot be read:** {exc}"
             return None
@@ -280,7 +298,7 @@ class JobsTab(Tab):
         cells, design = found
         text = ",".join(map(str, cells))
         try:
-            self.app.tabs.layout.load_layout(cells, design, f"Loaded the best layout of job "
+            self.app.editor.load_layout(cells, design, f"Loaded the best layout of job "
                                                             f"{job_id}: {text}.")
         except StudioError as exc:
             self.gui_message.content = f"**Not loaded:** {exc}"
@@ -299,7 +317,7 @@ class JobsTab(Tab):
         self.app.store.save_layout(name, cells, design, f"best layout of job {job_id}, "
                                                         f"F = {job.best_effort:.3f}")
         self.gui_message.content = f"Saved job {job_id}'s layout as '{name}' (Saved layouts)."
-        self.app.tabs.sessions.refresh_layouts()
+        self.app.events.emit(events.LAYOUTS_SAVED)
 
 
 def population_line(design: Design, objective: str) -> str:
