@@ -12,7 +12,7 @@ ROOT = Path(__file__).resolve().parents[1]
 #: section that goes stale, and on one of these that is fresh again (strike it here).
 KNOWN_STALE = {
     "endurance", "fast_scheme", "fast_scheme_replays", "fresh_seeds", "optimize_five",
-    "optimize_replay", "optimize_three", "soak", "tradeoffs",
+    "optimize_replay", "soak", "tradeoffs",
 }
 
 
