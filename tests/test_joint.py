@@ -221,7 +221,7 @@ def test_every_method_proposes_only_feasible_pairs(method, extra, tiny, shared, 
         return original(self, candidates)
 
     monkeypatch.setattr(JointObjective, "score_many", spy)
-    budget = 1 if method == "static" else 6 if "objectives" in extra else 4
+    budget = 1 if method == "static" else 6 if "objectives" in extra or method == "heuristic" else 4
     r = run_optimization(OptimizeConfig(method, design=tiny, budget=budget, **extra),
                          store=shared["store"])
     space = JointSpace(tiny)
@@ -238,6 +238,9 @@ def test_every_method_proposes_only_feasible_pairs(method, extra, tiny, shared, 
     if "objectives" in extra:
         for entry in r.extra["front"]:
             assert entry["placement"] in tiny.placements()
+    assert method != "heuristic" or r.extra["local_optima"]
+    for layout, _, placement in r.extra.get("local_optima", []):   # the heuristic's: split
+        assert space.layouts.is_feasible(tuple(layout)) and placement in tiny.placements()
 
 
 def test_placement_flag_keeps_the_single_placement_search(shared, capsys, monkeypatch):

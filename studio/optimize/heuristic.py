@@ -165,6 +165,12 @@ class FrequencyHeuristic(Optimizer):
             p, layout = self.space.layouts.split(self.start)
             start = {"start_layout": list(layout),
                      "start_placement": self.space.layouts.placement(p)}
+        optima = self.local_optima
+        if self.k:                  # each local optimum's layout, and its placement beside it
+            optima = []
+            for cand, effort in self.local_optima:
+                p, layout = self.space.layouts.split(cand)
+                optima.append([list(layout), effort, self.space.layouts.placement(p)])
         return {**start, "costmap_rollouts": self.costmap_rollouts,
                 "cell_costs": [float(c) for c in self.cost], "restarts": self.restarts,
-                "local_optima": self.local_optima}
+                "local_optima": optima}
