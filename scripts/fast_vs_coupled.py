@@ -31,8 +31,8 @@ sys.path.insert(0, str(ROOT))
 from studio.design.design import load_design  # noqa: E402
 from studio.design.geometry import Layout  # noqa: E402
 from studio.design.task import get_task  # noqa: E402
-from studio.sim.scene import scene_for  # noqa: E402
 from studio.sim.endurance import REPLAYS  # noqa: E402
+from studio.sim.scene import scene_for  # noqa: E402
 from studio.sim.simulate import run_long  # noqa: E402
 from studio.users import get_user  # noqa: E402
 
