@@ -33,7 +33,6 @@ import numpy as np
 from studio.design.design import Design
 from studio.design.geometry import LayoutError
 from studio.design.space import EXHAUSTIVE_LIMIT, LayoutSpace
-from studio.glossary import placement_text  # noqa: F401  (re-exported)
 from studio.optimize.objective import BudgetExhausted, Cancelled, InfeasibleLayout, LayoutScore
 
 
@@ -337,5 +336,4 @@ class JointObjective:
         return out
 
 
-__all__ = ["JointSpace", "JointObjective", "space_of", "has_ranges", "placement_text",
-           "InfeasibleLayout"]
+__all__ = ["JointSpace", "JointObjective", "space_of", "has_ranges", "InfeasibleLayout"]
