@@ -3,8 +3,9 @@
 Jobs run in their own processes (``studio.app.jobs.JobManager``) and write their rows in
 the store; a poller thread reaps finished processes and redraws one folder per job (the
 newest ``JOB_ROWS``) from those rows, so a reload or a restart shows every job again.
-A new job optimizes the session's design (its config carries the design) and, for a
-design with people, the population figure under the People folder's objective. The methods
+A new job optimizes the session's design (its config carries the design; for a design
+with [canvas] ranges and *Search placements too* ticked, every placement of its ranges)
+and, for a design with people, the population figure under the People folder's objective. The methods
 offered follow the design (``jobs.job_methods``): what can only fail (exhaustive search
 over more layouts than it may enumerate) is not offered. A job's best layout loads on
 the job's design.
