@@ -1,12 +1,12 @@
 """The studio's scenes: ``scene_for`` of a design's task (for a person), only the last few kept.
 
 ``studio.sim.scene.scene_for`` caches one compiled scene per configuration for the life
-of the process (about 50 MB each), and ``studio.users.get_user`` one controller per
+of the process (tens of MB each), and ``studio.users.get_user`` one controller per
 scene. A designer typing a canvas width makes a new configuration with every valid
 keystroke, so the studio keeps the ``KEEP`` scenes it used last and lets go of the others
-(``_forget``: they leave both caches and are rebuilt, in about 0.3 s, if asked for again).
+(``_forget``: they leave both caches and are rebuilt if asked for again).
 A design with three people uses up to six (each person's task and cost-map scenes), so
-``KEEP`` is eight; another person's body takes 1-5 s to build the first time.
+``KEEP`` is eight; another person's body takes seconds to build the first time.
 """
 
 from __future__ import annotations

@@ -5,7 +5,7 @@ exhaustive run has put every feasible layout's trials in the store, rerunning a
 method costs store lookups instead of simulations (the same code path, every
 evaluation a store hit). Only the method's own seed (``method_seed``) varies::
 
-    python -m studio optimize --method exhaustive            # fills the store (~1 min)
+    python -m studio optimize --method exhaustive            # fills the store once
     python -m studio.optimize.method_seeds --method rl --seeds 12
     python -m studio.optimize.method_seeds --method bo --seeds 6 --budget 265
     python -m studio.optimize.method_seeds --design FILE --method random --seeds 5

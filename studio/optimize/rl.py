@@ -14,9 +14,9 @@ numbers in docs/optimization.md):
 parameter           method (A.1, 3.4.4)     here
 ==================  ======================  ============================================
 policy network      2 x 128, LeakyReLU      same (separate policy and value heads)
-features            LayerNorm, 64, LeakyReLU SB3's flattening: with the extractor 0 of 5
-                                            replay seeds reached 2 % in 20k steps, 4 of 5
-                                            without (``layer_norm_features=True`` keeps it)
+features            LayerNorm, 64, LeakyReLU SB3's flattening: with the extractor the
+                                            replays reached the optimum less often
+                                            (``layer_norm_features=True`` keeps it)
 learning rate       linear 1e-4 -> 1e-6     linear 3e-3 -> 1e-5: 1e-4 learns too slowly
                                             for a budget of a few thousand evaluations
 gamma, GAE lambda   0, 0                    same (one-step episodes)
@@ -33,9 +33,9 @@ duplicate penalty   "large"                 3 (three buttons): 100 swamps the ef
                                             doubled the layouts visited; reward -1 for five
 restarts            (none)                  a policy that found no new layout in 1,000
                                             steps has converged; a fresh policy (next
-                                            seed) continues on the same cache: single runs
-                                            collapse after ~300-800 layouts, and restarts
-                                            took the replay from 4 of 5 seeds to 12 of 12
+                                            seed) continues on the same cache: a single
+                                            run collapses onto one layout after a few
+                                            hundred distinct ones
 ==================  ======================  ============================================
 """
 
