@@ -162,3 +162,32 @@ def test_ctrl_c_while_pool_workers_start_leaves_them_silent(tmp_path):
     finally:
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
+
+
+def test_ctrl_c_while_an_executors_workers_start_leaves_them_running(tmp_path):
+    """SIGINT to the whole group, again and again, while ``LocalExecutor`` starts its workers
+    (a submit starts them): the workers never see it, so none dies mid-import and the map
+    finishes with every result (the parent here catches SIGINT and goes on)."""
+    script = ("import math, os, signal, threading\n"
+              "from studio.evaluate.executors import LocalExecutor\n"
+              "signal.signal(signal.SIGINT, lambda *a: None)\n"
+              "done = threading.Event()\n"
+              "def barrage():\n"
+              "    while not done.wait(0.005):\n"
+              "        os.killpg(0, signal.SIGINT)\n"
+              "threading.Thread(target=barrage, daemon=True).start()\n"
+              "with LocalExecutor(2) as ex:\n"
+              "    out = sorted(r for _, r in ex.map(math.sqrt, [0.0, 1.0, 4.0, 9.0, 16.0, 25.0]))\n"
+              "done.set()\n"
+              "print(out, flush=True)\n")
+    proc = subprocess.Popen([sys.executable, "-c", script], env=_env(tmp_path),
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            start_new_session=True)
+    try:
+        out, stderr = proc.communicate(timeout=180)
+        assert b"Traceback" not in stderr and b"KeyboardInterrupt" not in stderr, stderr.decode()
+        assert out == b"[0.0, 1.0, 2.0, 3.0, 4.0, 5.0]\n", (out, stderr.decode())
+        assert proc.returncode == 0
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)

@@ -46,7 +46,7 @@ from concurrent.futures.process import BrokenProcessPool
 from typing import Any, Callable, Iterable, Iterator, Protocol, runtime_checkable
 
 from studio.errors import StudioError
-from studio.lifetime import set_torch_threads, worker_init
+from studio.lifetime import set_torch_threads, starting_workers, worker_init
 
 KINDS = ("local", "ray")
 POLL_S = 0.2                 # how often a waiting map looks at ``cancel``, seconds
@@ -191,9 +191,10 @@ class LocalExecutor:
                 if _cancelled(cancel):
                     return
                 pool = self._ensure_pool()
-                while nxt < total and len(pending) < 2 * self.workers:
-                    pending[pool.submit(fn, items[nxt])] = nxt
-                    nxt += 1
+                with starting_workers():        # a submit may start a worker process
+                    while nxt < total and len(pending) < 2 * self.workers:
+                        pending[pool.submit(fn, items[nxt])] = nxt
+                        nxt += 1
                 ready, _ = wait(pending, timeout=POLL_S, return_when=FIRST_COMPLETED)
                 for fut in sorted(ready, key=pending.__getitem__):
                     i = pending.pop(fut)
