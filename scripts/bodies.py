@@ -96,7 +96,7 @@ def main(argv=None) -> int:
                    scene=scene_for(SINGLE, Person(arm="left")))
     out["mirror"] = mirror_agreement(right, left, CANVAS)._asdict()
     if args.bench:
-        from studio.bench import planner_ratio_per_body
+        from studio.cli.bench import planner_ratio_per_body
         out["bench"] = planner_ratio_per_body()
 
     if args.json:

@@ -595,7 +595,7 @@ THREE_METHODS = ("exhaustive", "rl", "bo", "random", "static")
 def _plot(r: Runner, runs: dict, png: str, optimum: float | None = None) -> None:
     files = [r.file(f"{name}.json", json.dumps(x)) for name, x in runs.items()]
     extra = ["--optimum", repr(optimum)] if optimum is not None else []
-    r.studio(*files, "--png", png, *extra, module="studio.optimize.plot", as_json=False)
+    r.studio(*files, "--png", png, *extra, module="studio.cli.optimizer_plot", as_json=False)
 
 
 def run_optimize_three(r: Runner) -> dict:
@@ -638,7 +638,7 @@ REPLAYS = (("rl", 12), ("bo", 3), ("random", 20))
 
 def run_optimize_replay(r: Runner) -> dict:
     return {m: r.studio("--seeds", str(n), "--method", m, store="replay",
-                        module="studio.optimize.method_seeds") for m, n in REPLAYS}
+                        module="studio.cli.method_seeds") for m, n in REPLAYS}
 
 
 def render_optimize_replay(d: dict) -> dict[str, str]:
@@ -1151,7 +1151,7 @@ def _pictures(folder, keep) -> dict:
 
 def run_screenshots(r: Runner) -> dict:
     # The studio's walkthrough in Debian's chromium (studio/app/screenshots.py), all of it.
-    r.studio(module="studio.app.screenshots", as_json=False)
+    r.studio(module="studio.cli.app_screenshots", as_json=False)
     return {"files": _pictures(SCREENSHOTS, lambda n: not n.startswith("report")),
             "folder": "static/screenshots"}
 
@@ -1160,18 +1160,18 @@ def _files_text(d: dict) -> str:
     return ", ".join(f"{d['folder']}/{name}" for name in d["files"])
 
 
-register(Section("screenshots", "python -m studio.app.screenshots: the studio's README "
+register(Section("screenshots", "python -m studio.cli.app_screenshots: the studio's README "
                  "screenshots in headless chromium (static/screenshots/; minutes)",
                  run_screenshots, lambda d: {"files": _files_text(d)}))
 
 
 def run_report_screenshot(r: Runner) -> dict:
-    r.studio(module="studio.report_screenshot", as_json=False)
+    r.studio(module="studio.cli.report_screenshot", as_json=False)
     return {"files": _pictures(SCREENSHOTS, lambda n: n.startswith("report")),
             "folder": "static/screenshots"}
 
 
-register(Section("report_screenshot", "python -m studio.report_screenshot: a report of three "
+register(Section("report_screenshot", "python -m studio.cli.report_screenshot: a report of three "
                  "layouts in headless chromium (static/screenshots/report*.png)",
                  run_report_screenshot, lambda d: {"files": _files_text(d)}))
 

@@ -4,7 +4,7 @@ its call passes through, in order, until the first physics step.
     python scripts/layout_walk.py [-- evaluate args]   # default: evaluate --layout 8,9,10 --trials 1
 
 Each studio function call is traced (``sys.setprofile``) from the command's own function
-(``cmd_<command>`` in ``studio/cli.py``) to the first call into
+(``cmd_<command>``, in one of the ``studio/cli/`` modules) to the first call into
 ``studio.sim.simulate.run_rollout``; consecutive calls within one module are one visit, and
 what runs inside an import (a module's top-level code, its class bodies) is not a visit.
 Prints the visits in order and how often each module is visited (issue 20: a layout is
@@ -37,7 +37,7 @@ def _importing(frame) -> bool:
 
 
 def walk(argv: list[str]) -> list[str]:
-    from studio.cli import main
+    from studio.cli.main import main
 
     visits: list[str] = []
     start = "cmd_" + argv[0].replace("-", "_")
@@ -53,7 +53,7 @@ def walk(argv: list[str]) -> list[str]:
         rel = "studio/" + path.split("/studio/", 1)[1]
         if _importing(frame):
             return
-        started = started or (rel == "studio/cli.py" and name == start)
+        started = started or (rel.startswith("studio/cli/") and name == start)
         if not started:
             return
         if not visits or visits[-1] != rel:

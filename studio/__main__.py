@@ -1,5 +1,5 @@
-"""``python -m studio``: ``studio.entry.run`` (signals handled before anything slow loads)."""
+"""``python -m studio``: ``studio.cli.entry.run`` (signals handled before anything slow loads)."""
 
-from studio.entry import run
+from studio.cli.entry import run
 
 raise SystemExit(run())

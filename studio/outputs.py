@@ -1,5 +1,6 @@
-"""Whether a path can be written as an output file, checked before any work: the command
-line's argument types (``cliargs.output_file``) and compare's box plot use it.
+"""Whether a path can be written as an output file, checked before any work: the one check
+of every output path (the command line's argument types in ``studio.cli.args``, check's
+--junit, the report's --out, compare's --png box plot, export's --out).
 
 Pure Python, no stage: a shared utility like ``studio.errors``, so a stage can check a path
 without importing command-line code.
@@ -10,6 +11,12 @@ from __future__ import annotations
 import os
 import stat
 from pathlib import Path
+
+from studio.errors import StudioError
+
+
+class OutputError(StudioError):
+    """An output path that cannot be written (one line naming the path and what was expected)."""
 
 
 def _read_only(path: Path) -> bool:
@@ -22,9 +29,7 @@ def _read_only(path: Path) -> bool:
 SAME_KIND = {".html": (".html", ".htm")}
 
 
-def output_problem(text: str, suffix: str | None = None) -> str | None:
-    """Why ``text`` cannot be written as an output file (None when it can). ``suffix``: the
-    file's kind (``.html`` also accepts ``.htm``, ``SAME_KIND``)."""
+def _problem(text: str, suffix: str | None) -> str | None:
     if not text:
         return "an empty path; expected a file name"
     p = Path(text)
@@ -43,3 +48,15 @@ def output_problem(text: str, suffix: str | None = None) -> str | None:
     if not p.exists() and not os.access(parent, os.W_OK):
         return f"{text!r}: folder {str(parent)!r} is not writable"
     return None
+
+
+def check_output(text: str, suffix: str | None = None, option: str | None = None,
+                 error: type[StudioError] = OutputError) -> Path:
+    """``text`` as a Path when it can be written as an output file, else ``error`` (an
+    OutputError by default) saying why in one line. ``suffix``: the file's kind (``.html``
+    also accepts ``.htm``, ``SAME_KIND``); ``option``: the flag that named it (``--png``),
+    which leads the message."""
+    problem = _problem(str(text), suffix)
+    if problem is not None:
+        raise error(f"{option} {problem}" if option else problem)
+    return Path(text)

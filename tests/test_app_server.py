@@ -437,7 +437,7 @@ def test_the_canvas_shows_cell_numbers_and_editing_is_neutral(app):
 def test_the_compare_tab_makes_the_report_as_a_download(app):
     """The report of the comparison on screen: the same page as `python -m studio report`,
     built in a job process, then offered as a download."""
-    from studio.report import SECTIONS
+    from studio.evaluate.report import SECTIONS
 
     app.store.save_layout("centre", (8, 9, 10))
     app.store.save_layout("top", (1, 2, 3))

@@ -181,7 +181,7 @@ def test_a_jobs_executor_settings_are_checked_without_joining(config, says):
 def test_the_bench_cluster_section_skips_with_one_line_without_ray(monkeypatch):
     import sys
 
-    from studio.bench import run_bench
+    from studio.cli.bench import run_bench
 
     monkeypatch.setitem(sys.modules, "ray", None)          # `import ray` now fails
     out, text, status = run_bench(only=("cluster",))

@@ -5,8 +5,8 @@ from __future__ import annotations
 
 import pytest
 
-from studio.bench import _SECTION_FUNCS, SECTIONS, front_step_cost
-from studio.cliargs import OPT_IN_SECTIONS
+from studio.cli.args import OPT_IN_SECTIONS
+from studio.cli.bench import _SECTION_FUNCS, SECTIONS, front_step_cost
 
 
 def test_the_section_is_listed_and_runs_by_default():

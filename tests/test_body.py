@@ -265,7 +265,7 @@ def test_every_person_of_a_design_can_be_simulated(tmp_path):
         '[[people]]\nname = "strong"\nstrength = 1.5\n')
     path = tmp_path / "people.toml"
     path.write_text(text)
-    from studio.cli import design_of  # the commands take a design with people now
+    from studio.cli.args import design_of  # the commands take a design with people now
     design = design_of(argparse.Namespace(design=str(path), task=None, buttons=None))
     assert design.people == parse_design(text).people and len(design.people) == 4
     task = Task.of(design)
@@ -361,7 +361,7 @@ def test_same_seed_same_numbers_on_every_body():
 
 
 def test_the_bench_measures_the_planner_on_every_body():
-    from studio.bench import planner_ratio_per_body
+    from studio.cli.bench import planner_ratio_per_body
     rows = planner_ratio_per_body(repeats=1)
     assert [r["person"] for r in rows] == ["default"] + [p.name for p in EXAMPLE_PEOPLE]
     for r in rows:

@@ -233,7 +233,7 @@ def _commands(workflow: dict, prefix: str) -> list[list[str]]:
 
 def test_the_documented_ci_job_runs_commands_the_cli_accepts():
     yaml = pytest.importorskip("yaml")
-    from studio.cli import build_parser
+    from studio.cli.main import build_parser
 
     workflow = yaml.safe_load((ROOT / "docs" / "ci" / "fatigue-check.yml").read_text())
     checks = _commands(workflow, "python -m studio check")

@@ -155,7 +155,7 @@ def test_plot_module_draws_saved_results_and_refuses_bad_files(tmp_path):
         files.append(tmp_path / f"r{i}.json")
         files[-1].write_text(json.dumps(r))
     png = tmp_path / "curves.png"
-    plot = [sys.executable, "-m", "studio.optimize.plot"]
+    plot = [sys.executable, "-m", "studio.cli.optimizer_plot"]
     p = subprocess.run([*plot, *map(str, files), "--png", str(png)], capture_output=True,
                        text=True, timeout=120)
     assert p.returncode == 0, p.stderr

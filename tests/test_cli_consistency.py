@@ -23,10 +23,10 @@ def studio(*args, tmp_path: Path, timeout: int = 600) -> subprocess.CompletedPro
 
 
 def test_report_writes_an_htm_file_as_the_python_api_does(tmp_path):
-    from studio.report import check_out_path
+    from studio.outputs import check_output
 
     out = tmp_path / "report.htm"
-    assert check_out_path(str(out)) == out
+    assert check_output(str(out), ".html") == out
     r = studio("report", "--layout", "8,9,10", "--trials", "1", "--costmap-trials", "1",
                "--out", str(out), tmp_path=tmp_path)
     assert r.returncode == 0, r.stderr

@@ -1,6 +1,6 @@
 """Bad input to every option of every command: exit status 2, one line, never a traceback.
 
-The sweep runs in this process through ``studio.cli.main`` (every case fails before any
+The sweep runs in this process through ``studio.cli.main.main`` (every case fails before any
 work, so it stays fast); a few cases run through a real ``python -m studio`` as well.
 """
 
@@ -12,7 +12,7 @@ import sys
 
 import pytest
 
-from studio.cli import main
+from studio.cli.main import main
 
 NUMBERS_BAD = ["-1", "0", str(10**12), "1e308", "inf", "nan", "many"]
 SEEDS_BAD = ["-1", str(2**32), str(10**12), "1e308", "inf", "nan", "x"]

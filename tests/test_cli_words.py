@@ -147,7 +147,7 @@ def test_placement_text_says_what_f_is(words, sessions, tmp_path):
 
 def test_a_measure_says_its_direction_once():
     """`evaluate --effort endurance` printed "(higher is better); higher is better"."""
-    from studio.cli import _effort_label
+    from studio.cli.evaluate_cmd import _effort_label
     from studio.design.measures import MEASURES
 
     for model in MEASURES:

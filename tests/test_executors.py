@@ -127,8 +127,8 @@ def test_bad_executor_requests_give_one_line(kind, address, workers, says):
 
 
 def test_executor_flags_parse_and_refuse_with_one_line(capsys):
-    from studio.cliargs import Parser
-    from studio.evaluate.executors import add_executor_arguments, executor_from_args
+    from studio.cli.args import Parser
+    from studio.cli.executor_args import add_executor_arguments, executor_from_args
 
     parser = Parser(prog="studio optimize")
     add_executor_arguments(parser)
@@ -143,8 +143,9 @@ def test_executor_flags_parse_and_refuse_with_one_line(capsys):
 
 
 def test_importing_studio_never_imports_ray():
-    code = ("import sys, studio.cli, studio.evaluate.executors, studio.evaluate.evaluate_bench, "
-            "studio.evaluate.ray_cluster; print('ray' in sys.modules)")
+    code = ("import sys, studio.cli.main, studio.cli.executor_args, studio.evaluate.executors, "
+            "studio.evaluate.evaluate_bench, studio.evaluate.ray_cluster; "
+            "print('ray' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          cwd=ROOT, timeout=120)
     assert out.returncode == 0, out.stderr

@@ -7,7 +7,7 @@ import json
 
 import pytest
 
-from studio.cli import main
+from studio.cli.main import main
 from studio.design.design import parse_design
 from studio.optimize import OptimizeConfig, OptimizeError, check_config, run_optimization
 from studio.optimize.joint import JointObjective, JointSpace

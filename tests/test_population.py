@@ -33,8 +33,8 @@ from studio.evaluate.population import (
     evaluate_population,
     score_population,
 )
+from studio.evaluate.report import build_report, render_html
 from studio.evaluate.stats import friedman, wilcoxon_pairs
-from studio.report import build_report, render_html
 from studio.store import Store
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -17,7 +17,7 @@ from pathlib import Path
 import pytest
 
 from studio.design.geometry import Layout
-from studio.report import SECTIONS, build_report, render_html
+from studio.evaluate.report import SECTIONS, build_report, render_html
 from studio.store import Store
 
 CHROMIUM = "/usr/bin/chromium"

@@ -11,16 +11,15 @@ from pathlib import Path
 
 import pytest
 
-from studio.cli import main
+from studio.cli.main import main
 from studio.design.design import parse_design
 from studio.design.space import LayoutSpace
+from studio.evaluate.dominance import dominates, non_dominated
 from studio.evaluate.evaluation import evaluate
 from studio.optimize import OptimizeConfig, OptimizeError, run_optimization
 from studio.optimize.pareto import (
     ObjectivesError,
-    dominates,
     hypervolume,
-    non_dominated,
     parse_objectives,
     parse_weights,
     reference_point,
@@ -278,7 +277,7 @@ def test_weights_text_names_the_sum(tmp_path):
 # -- report: the front among the report's layouts ------------------------------------------
 
 def test_report_marks_the_layouts_on_the_front(small, tmp_path):
-    from studio.report import build_report, render_html
+    from studio.evaluate.report import build_report, render_html
 
     store = Store(tmp_path / "s.sqlite")
     try:

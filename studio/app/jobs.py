@@ -7,7 +7,7 @@ is kept in the store's designs table when the job starts. A design with several 
 optimized, compared and reported on its population under the config's ``objective``
 (mean | worst, default mean; the People folder's choice). Rows of older studios (an
 optimization with ``buttons``, a comparison with ``task``) name the method's designs.
-A report job writes ``studio.report``'s HTML page (``build_report``, ``render_html``) to
+A report job writes ``studio.evaluate.report``'s HTML page (``build_report``, ``render_html``) to
 ``sessions/reports/report-<job>.html``.
 
 Each job is a row in the store (``create_job``) and one ``multiprocessing`` 'spawn'
@@ -287,7 +287,7 @@ def report_path(store_file: str | os.PathLike, job_id: int) -> Path:
 def _report(store: Store, job_id: int, config: dict, cancel, write, executor=None) -> bool:
     """The report job: ``build_report`` then ``render_html``, written next to the store.
     False if cancelled."""
-    from studio.report import build_report, render_html
+    from studio.evaluate.report import build_report, render_html
 
     design = config_design(config)
 
@@ -352,7 +352,7 @@ class JobManager:
                 raise JobError("method 'static' is no search; expected one of "
                                f"{', '.join(job_methods(design))}")
         if kind == "report":
-            from studio.report import check_request
+            from studio.evaluate.report import check_request
             check_request([Layout(tuple(x), design.canvas) for x in config["layouts"]], design,
                           config.get("user", "planner"), int(config.get("trials", 10)),
                           config.get("names"))

@@ -1,4 +1,4 @@
-"""`python -m studio.app.screenshots`: the README's screenshots of the studio.
+"""The README's screenshots of the studio (``python -m studio.cli.app_screenshots``).
 
 Starts a studio on a free loopback port with a throw-away sessions folder, drives
 Debian's chromium with Playwright (never a downloaded browser) through a designer's
@@ -28,7 +28,6 @@ walkthrough and writes PNGs to ``static/screenshots/``:
 
 from __future__ import annotations
 
-import argparse
 import socket
 import sys
 import tempfile
@@ -273,31 +272,3 @@ def take(out: Path = OUT, job_budget: int = 30) -> list[Path]:
         finally:
             app.stop()
     return written
-
-
-def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m studio.app.screenshots",
-                                description="write the studio's README screenshots")
-    p.add_argument("--out", default=str(OUT))
-    p.add_argument("--job-budget", type=int, default=30)
-    p.add_argument("--only", choices=("people", "eyes", "export"),
-                   help="take just this screenshot")
-    args = p.parse_args(argv)
-    if args.only == "people":
-        take_people(Path(args.out))
-        return 0
-    if args.only == "eyes":
-        take_eyes(Path(args.out))
-        return 0
-    if args.only == "export":
-        take_export(Path(args.out))
-        return 0
-    take(Path(args.out), args.job_budget)
-    take_people(Path(args.out))
-    take_eyes(Path(args.out))
-    take_export(Path(args.out))
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

@@ -28,7 +28,7 @@ excess          to look at a button over its comfortable range,
 person of the design is evaluated on the same seeds (``studio.evaluate.population``);
 the baseline test pairs (person, seed) blocks (``Population.paired_sample``: trials
 times the distinct bodies), as ``compare`` does. No printing here: the command line is
-``studio.budget_cli``.
+``studio.cli.check_report``.
 """
 
 from __future__ import annotations

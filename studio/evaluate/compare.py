@@ -32,7 +32,6 @@ from studio.evaluate.evaluation import (
     check_trials,
     get_user,
 )
-from studio.evaluate.executors import executor_from_args
 from studio.evaluate.population import (
     DEFAULT_OBJECTIVE,
     Population,
@@ -44,10 +43,8 @@ from studio.evaluate.population import (
 from studio.evaluate.stats import FriedmanResult, PairTest, friedman, wilcoxon_pairs
 from studio.evaluate.verdict import Verdict, verdict
 from studio.glossary import measure_note, measure_words, success_note
-from studio.outputs import output_problem
 from studio.sim.scene import scene_for
 from studio.store import Store
-from studio.store.saved import layout_names, saved_cells
 
 ALPHA = 0.05
 
@@ -361,47 +358,3 @@ def box_plot_figure(comparison: Comparison, names: Sequence[str] | None = None):
     return fig
 
 
-def _check_png_path(path: str) -> Path:
-    problem = output_problem(path, ".png")
-    if problem is not None:
-        raise CompareError(f"--png {problem}")
-    return Path(path)
-
-
-def cli_compare(args) -> tuple[dict, str]:
-    """`python -m studio compare`: returns (JSON payload, text table)."""
-    from studio.design.design import resolve_design
-    from studio.progress import Progress
-
-    design = resolve_design(args.design, args.task, fatigue=getattr(args, "fatigue", None),
-                            placement=getattr(args, "placement", None))
-    if args.effort in HIGHER_IS_BETTER and design.task.fatigue_model != "acting":
-        raise CompareError(f"--effort {args.effort} needs a long task (task.minutes in the "
-                           "design) or --fatigue acting; the method's trial has no endurance")
-    layouts = check_layouts(saved_cells(args.layout, design), design)
-    check_trials(args.trials)
-    objective = check_objective(getattr(args, "objective", DEFAULT_OBJECTIVE))
-    get_user(args.user, scene_for(get_task(design), design.people[0]))
-    png = _check_png_path(args.png) if args.png else None
-    store = Store()   # sessions/studio.sqlite, or $STUDIO_SESSIONS/studio.sqlite
-    n = len(layouts) * args.trials * len(distinct_bodies(design))
-    try:
-        names = layout_names(layouts, design, store)
-        with executor_from_args(args) as executor, \
-                Progress("compare", total=n, unit="trial") as bar:
-            result = compare_layouts(layouts, user=args.user, task=design, trials=args.trials,
-                                     seed=args.seed, store=store, progress=bar.update_to,
-                                     effort_model=getattr(args, "effort", "3cc-r"),
-                                     objective=objective, executor=executor)
-    finally:
-        store.close()
-    text = result.table(names)
-    if png is not None:
-        box_plot_png(result, png, names)
-        text += f"\n\nbox plot written to {png}"
-    payload = result.to_json(names)
-    if png is not None:
-        payload["png"] = str(png)
-    total = n
-    return payload, text + (f"\n{total} trials: {result.store_hits} read from the store, "
-                            f"{total - result.store_hits} simulated; wall {result.wall_s:.2f} s")

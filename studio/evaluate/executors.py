@@ -19,8 +19,8 @@ caller after the remaining tasks are stopped. Executors are context managers.
 - ``RayExecutor(address)``: an existing Ray cluster (``pip install -e '.[cluster]'``);
   importing studio never imports ray.
 - ``make_executor(kind, address, workers)``: what ``--executor local|ray
-  --ray-address HOST:PORT`` ask for (``add_executor_arguments`` adds both flags to a
-  command's parser, ``executor_from_args`` builds the executor from its answer);
+  --ray-address HOST:PORT`` ask for (``studio.cli.executor_args`` adds both flags to a
+  command's parser and builds the executor from its answer);
   ``job_executor(config)`` does the same for a studio job's ``executor`` and
   ``ray_address`` keys, in the job's process. ``studio.evaluate.cluster_probe`` asks
   a short-lived process what a cluster offers (the Jobs tab), so the studio server
@@ -29,7 +29,6 @@ caller after the remaining tasks are stopped. Executors are context managers.
 
 from __future__ import annotations
 
-import argparse
 import contextlib
 import logging
 import multiprocessing as mp
@@ -609,20 +608,3 @@ def job_executor(config: dict) -> LocalExecutor | RayExecutor:
     (a process joined to a cluster dies when the cluster's head goes away)."""
     kind, address = job_executor_settings(config)
     return make_executor(kind, address)
-
-
-def add_executor_arguments(parser: argparse.ArgumentParser) -> None:
-    """``--executor local|ray`` and ``--ray-address HOST:PORT`` for a command that runs many
-    evaluations."""
-    parser.add_argument("--executor", choices=KINDS, default="local",
-                        help="where evaluations run: local processes (default) or an "
-                             f"existing Ray cluster ({INSTALL_HINT})")
-    parser.add_argument("--ray-address", default=None, metavar="HOST:PORT",
-                        help="the Ray cluster's head, as `ray start --head --port PORT` "
-                             "printed; run on a machine of the cluster")
-
-
-def executor_from_args(args: argparse.Namespace,
-                       workers: int | None = None) -> LocalExecutor | RayExecutor:
-    """The executor that a command's ``--executor``/``--ray-address`` answer asks for."""
-    return make_executor(args.executor, args.ray_address, workers)

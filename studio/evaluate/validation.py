@@ -266,13 +266,3 @@ def text_table(checks: list[Check]) -> str:
     return "\n".join(lines)
 
 
-def cli_validate(args):
-    """(payload, text) for ``python -m studio validate [--quick] [--json]``."""
-    quick = bool(args.quick)
-    checks = run_checks(quick)
-    inside, banded = summary(checks)
-    payload = {"quick": quick, "checks": [c.to_json() for c in checks],
-               "inside": inside, "banded": banded, "bands": BANDS,
-               "loads": list(QUICK_LOADS if quick else FULL_LOADS),
-               "trials": QUICK_TRIALS if quick else FULL_TRIALS}
-    return payload, text_table(checks)

@@ -16,11 +16,11 @@ carries its own placement.
 from __future__ import annotations
 
 from studio.design.measures import cost_sign
+from studio.evaluate.dominance import non_dominated
 from studio.optimize.pareto import (
     OBJECTIVES,
     REFERENCE_RULE,
     hypervolume,
-    non_dominated,
     reference_point,
 )
 

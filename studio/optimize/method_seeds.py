@@ -6,9 +6,9 @@ method costs store lookups instead of simulations (the same code path, every
 evaluation a store hit). Only the method's own seed (``method_seed``) varies::
 
     python -m studio optimize --method exhaustive            # fills the store (~1 min)
-    python -m studio.optimize.method_seeds --method rl --seeds 12
-    python -m studio.optimize.method_seeds --method bo --seeds 6 --budget 265
-    python -m studio.optimize.method_seeds --design FILE --method random --seeds 5
+    python -m studio.cli.method_seeds --method rl --seeds 12
+    python -m studio.cli.method_seeds --method bo --seeds 6 --budget 265
+    python -m studio.cli.method_seeds --design FILE --method random --seeds 5
 
 Prints, per method seed, the evaluation at which the best layout first came within
 ``--gap`` of the optimum, and the gap after ``--at`` evaluations and at the end.
@@ -16,8 +16,6 @@ Prints, per method seed, the evaluation at which the best layout first came with
 
 from __future__ import annotations
 
-import json
-import sys
 import time
 
 import numpy as np
@@ -59,53 +57,3 @@ def replay(method: str, seeds: list[int], budget: int | None = None, trials: int
             "within_gap_end": sum(1 for r in rows if r["first_within_gap"]),
             "median_gap_at": float(np.median([r["gap_at"] for r in rows])),
             "median_gap_end": float(np.median([r["gap_end"] for r in rows]))}
-
-
-def main(argv: list[str] | None = None) -> int:
-    from studio.cliargs import Parser as _Parser
-    from studio.cliargs import integer as _int
-    from studio.cliargs import positive_int as _positive_int
-    from studio.errors import StudioError
-
-    p = _Parser(prog="python -m studio.optimize.method_seeds", description=__doc__.splitlines()[0])
-    p.add_argument("--method", required=True)
-    p.add_argument("--design", default=None, metavar="FILE",
-                   help="a design file or built-in name (default: method-three)")
-    p.add_argument("--seeds", type=_positive_int, default=5, help="method seeds 0..N-1")
-    p.add_argument("--budget", type=_positive_int, default=None)
-    p.add_argument("--trials", type=_positive_int, default=1)
-    p.add_argument("--seed", type=_int, default=0, help="trial seed (the objective)")
-    p.add_argument("--at", type=_positive_int, default=265)
-    p.add_argument("--json", action="store_true")
-    args = p.parse_args(argv)
-    try:
-        from studio.design.design import load_design
-        from studio.optimize import _open_store
-        design = load_design(args.design)
-        store = _open_store()
-        out = replay(args.method, list(range(args.seeds)), args.budget, args.trials, args.seed,
-                     at=args.at, store=store, design=design)
-    except StudioError as exc:
-        sys.stderr.write(f"studio.optimize.method_seeds: error: {exc}\n")
-        return 2
-    if args.json:
-        sys.stdout.write(json.dumps(out) + "\n")
-        return 0
-    lines = [f"{out['method']} on {out['design']['name']!r}: optimum F = {out['optimum']:.4f} "
-             f"at {','.join(map(str, out['optimum_layout']))} ({out['optimum_store_hits']} of "
-             f"{out['layouts']:,} layouts read from the store)"]
-    for r in out["runs"]:
-        lines.append(f"  method seed {r['method_seed']:2d}: within {100 * out['gap']:.0f} % at "
-                     f"evaluation {r['first_within_gap'] or '-'}, gap {r['gap_at']:.2f} % after "
-                     f"{out['at']}, {r['gap_end']:.2f} % after {r['evaluations']} "
-                     f"({r['wall_s']:.1f} s)")
-    lines.append(f"within {100 * out['gap']:.0f} %: {out['within_gap_at']} of {len(out['runs'])} "
-                 f"after {out['at']}, {out['within_gap_end']} at the end; median gap "
-                 f"{out['median_gap_at']:.2f} % after {out['at']}, {out['median_gap_end']:.2f} % "
-                 "at the end")
-    sys.stdout.write("\n".join(lines) + "\n")
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

@@ -11,8 +11,8 @@ minimized:
 - ``reach``: the largest reach excess over the buttons and people, fraction of arm
   length (pure geometry).
 
-``non_dominated`` keeps the points no other point dominates (no worse in every
-objective and better in one; equal points are all kept). ``hypervolume`` is the
+``studio.evaluate.dominance.non_dominated`` keeps the points no other point dominates (no
+worse in every objective and better in one; equal points are all kept). ``hypervolume`` is the
 measure of the region the points dominate below a reference point (minimization),
 exact, by slicing along the last objective. ``reference_point`` is the rule this
 package uses to compare fronts: the reference front's worst value of each objective
@@ -89,18 +89,6 @@ def parse_weights(text: str | Mapping[str, float]) -> dict[str, float]:
         raise ObjectivesError("--weights: no positive weight; expected at least one, e.g. "
                               "effort=1")
     return out
-
-
-def dominates(a: Sequence[float], b: Sequence[float]) -> bool:
-    """a is no worse than b in every objective and better in one (minimization)."""
-    return all(x <= y for x, y in zip(a, b)) and any(x < y for x, y in zip(a, b))
-
-
-def non_dominated(points: Sequence[Sequence[float]]) -> list[int]:
-    """Indices of the points no other point dominates, in the order given."""
-    pts = [tuple(float(x) for x in p) for p in points]
-    return [i for i, p in enumerate(pts)
-            if not any(dominates(q, p) for j, q in enumerate(pts) if j != i)]
 
 
 def hypervolume(points: Sequence[Sequence[float]], reference: Sequence[float]) -> float:

@@ -1,6 +1,6 @@
 """History curves of optimization runs: effort gap to the optimum vs evaluations.
 
-``python -m studio.optimize.plot RESULT.json ... [--png FILE] [--optimum F]`` draws the
+``python -m studio.cli.optimizer_plot RESULT.json ... [--png FILE] [--optimum F]`` draws the
 saved ``python -m studio optimize --json`` outputs into one PNG (default
 ``static/optimizer_curves.png``). Exit status 2 and one line on bad input.
 """
@@ -8,7 +8,6 @@ saved ``python -m studio optimize --json`` outputs into one PNG (default
 from __future__ import annotations
 
 import json
-import sys
 
 import numpy as np
 
@@ -88,30 +87,3 @@ def load_results(paths: list[str]) -> list[dict]:
                               "`python -m studio optimize --json` output")
         out.append(r)
     return out
-
-
-def main(argv: list[str] | None = None) -> int:
-    from studio.cliargs import Parser, float_range, output_file
-
-    p = Parser(prog="python -m studio.optimize.plot",
-               description="draw saved `python -m studio optimize --json` results: effort gap "
-                           "to the optimum against evaluations, one panel per run")
-    p.add_argument("results", nargs="+", metavar="RESULT.json")
-    p.add_argument("--png", type=output_file(".png"), default="static/optimizer_curves.png")
-    p.add_argument("--optimum", type=float_range(0.0, 1e12), default=None,
-                   help="effort the gap is measured against (default: exhaustive's, if given)")
-    args = p.parse_args(argv)
-    try:
-        history_png(load_results(args.results), args.png, optimum=args.optimum)
-    except StudioError as exc:
-        sys.stderr.write(f"{p.prog}: error: {exc}\n")
-        return 2
-    except KeyboardInterrupt:
-        sys.stderr.write(f"{p.prog}: stopped by SIGINT\n")
-        return 130
-    sys.stdout.write(f"wrote {args.png}\n")
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

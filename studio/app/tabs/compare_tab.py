@@ -9,7 +9,7 @@ folder's objective, and the table names each layout's worst-off person.
 Friedman over all layouts, Wilcoxon per pair (Holm-corrected), a table and a box plot
 of F per trial. The comparison runs as a 'compare' job on the design (progress in the
 Jobs tab); the latest finished one is shown again after a restart. "Make report" runs a
-'report' job on the layouts of the comparison on screen (``studio.report``: the same
+'report' job on the layouts of the comparison on screen (``studio.evaluate.report``: the same
 page as ``python -m studio report``); once it is written, "Download report" sends it.
 """
 

@@ -7,29 +7,11 @@ design, people (name and share) and versions, and ``<system-out>`` carries the t
 
 from __future__ import annotations
 
-import os
 import xml.etree.ElementTree as ET
 from datetime import datetime, timezone
-from pathlib import Path
 
-from studio.errors import StudioError
 from studio.evaluate.budget import CheckResult
 from studio.provenance import git_commit, machine, versions
-
-
-def check_writable(path: str) -> Path:
-    """The JUnit path, or StudioError when it cannot be written (checked before any work)."""
-    p = Path(path)
-    parent = p.parent if str(p.parent) else Path(".")
-    if p.is_dir():
-        raise StudioError(f"--junit {path!r} is a folder; expected a file name such as fatigue.xml")
-    if not parent.is_dir():
-        raise StudioError(f"--junit {path!r}: folder {str(parent)!r} does not exist; expected "
-                          "an existing folder")
-    if not os.access(parent, os.W_OK) or (p.exists() and not os.access(p, os.W_OK)):
-        raise StudioError(f"--junit {path!r} cannot be written (permission denied); expected a "
-                          "writable file")
-    return p
 
 
 def junit_xml(result: CheckResult, text: str = "") -> str:

@@ -1,4 +1,4 @@
-"""`python -m studio.report_screenshot`: the README's picture of a report.
+"""`python -m studio.cli.report_screenshot`: the README's picture of a report.
 
 Writes a report of three layouts of the method's three-button design (the static
 baseline 8,9,10, saved there as "baseline", the method's BO layout 3,9,17 and 15,16,17)
@@ -17,7 +17,7 @@ from pathlib import Path
 
 from studio.app.screenshots import CHROMIUM, CHROMIUM_ARGS, VIEWPORT, _shrink
 
-OUT = Path(__file__).resolve().parents[1] / "static" / "screenshots"
+OUT = Path(__file__).resolve().parents[2] / "static" / "screenshots"
 LAYOUTS = ("8,9,10", "3,9,17", "15,16,17")
 
 
@@ -25,7 +25,7 @@ def make_report(path: Path, trials: int, costmap_trials: int) -> None:
     """A report of LAYOUTS on an empty store in a temporary folder."""
     from studio.design.design import builtin_design
     from studio.design.geometry import Layout
-    from studio.report import write_report
+    from studio.evaluate.report import write_report
     from studio.store import Store
     from studio.store.saved import layout_names
 
@@ -67,7 +67,7 @@ def shoot(html: Path, out: Path) -> list[Path]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m studio.report_screenshot",
+    p = argparse.ArgumentParser(prog="python -m studio.cli.report_screenshot",
                                 description="write the README's screenshots of a report")
     p.add_argument("--html", default=None, help="an existing report (default: make one)")
     p.add_argument("--trials", type=int, default=30)

@@ -24,7 +24,6 @@ evaluation and compare modules; the figures from ``studio.evaluate.result_plots`
 from __future__ import annotations
 
 import html
-import sys
 import time
 from dataclasses import asdict, dataclass
 from datetime import datetime, timezone
@@ -65,7 +64,7 @@ from studio.evaluate.population import (
 )
 from studio.evaluate.result_plots import comparison_box_figure, costmap_figure
 from studio.glossary import figure_note, measure_words, success_note
-from studio.outputs import SAME_KIND
+from studio.outputs import check_output
 from studio.provenance import git_commit, machine, versions
 from studio.sim.scene import scene_for
 from studio.store import Store
@@ -119,7 +118,7 @@ class Report:
     def tradeoffs(self) -> list[dict]:
         """Each layout's effort, time, neck and reach (as the cards show them) and whether
         it is on the Pareto front of effort, time and neck among the report's layouts."""
-        from studio.optimize.pareto import non_dominated
+        from studio.evaluate.dominance import non_dominated
 
         rows = []
         for n, e, pop in zip(self.names, self.evaluations, self.populations):
@@ -155,21 +154,6 @@ class Report:
                 "costmap": {"cells": [asdict(c) for c in self.costmap],
                             **(self.costmaps.summary_json() if self.several_people else {})},
                 "sections": list(SECTIONS), "wall_s": self.wall_s}
-
-
-def check_out_path(path: str) -> Path:
-    """The output path, or ReportError (checked before any simulation)."""
-    p = Path(path)
-    if p.suffix.lower() not in SAME_KIND[".html"]:
-        raise ReportError(f"--out {path!r} does not end in .html or .htm; expected an HTML file "
-                          "name")
-    parent = p.parent if str(p.parent) else Path(".")
-    if p.is_dir():
-        raise ReportError(f"--out {path!r} is a folder; expected a file name such as report.html")
-    if not parent.is_dir():
-        raise ReportError(f"--out {path!r}: folder {str(parent)!r} does not exist; expected an "
-                          "existing folder")
-    return p
 
 
 def check_request(layouts: Sequence[Layout | str | tuple], design: Design | None, user: str,
@@ -721,16 +705,8 @@ def render_html(rep: Report) -> str:
 
 def write_report(out: str | Path, layouts: Sequence[Layout], **kw) -> tuple[Report, Path, int]:
     """Build and write the report; (report, path, bytes written). kw: see ``build_report``."""
-    path = check_out_path(str(out))
+    path = check_output(str(out), ".html", "--out", ReportError)
     rep = build_report(layouts, **kw)
     text = render_html(rep)
     path.write_text(text, encoding="utf-8")
     return rep, path, len(text.encode("utf-8"))
-
-
-def command_line(argv: Sequence[str] | None = None) -> str:
-    """The command that made the report, as the user typed it (for the provenance table)."""
-    import shlex
-
-    args = list(sys.argv[1:] if argv is None else argv)
-    return "python -m studio " + " ".join(shlex.quote(a) for a in args)

@@ -20,7 +20,7 @@ from typing import Callable
 import mujoco
 import numpy as np
 
-from studio.cliargs import BENCH_SECTIONS, OPT_IN_SECTIONS
+from studio.cli.args import BENCH_SECTIONS, OPT_IN_SECTIONS
 from studio.design.geometry import Layout
 from studio.design.task import get_task
 from studio.errors import StudioError
@@ -182,6 +182,12 @@ def _hook(key: str, module: str, func: str, label: str, out: dict, lines: list[s
     else:
         shown = value
     lines.append(f"{label}: {shown:.4g}" if isinstance(shown, (int, float)) else f"{label}: {shown}")
+
+
+def cmd_bench(args) -> tuple[dict, str, int]:
+    """``python -m studio bench``: (payload, text, exit status) of ``run_bench``."""
+    return run_bench(repeats=args.repeats, only=args.only, design=args.design,
+                     minutes=args.minutes)
 
 
 def run_bench(repeats: int = 5, only: tuple[str, ...] | None = None,
@@ -397,7 +403,7 @@ def _design_file(name: str):
     from pathlib import Path
 
     from studio.design.design import load_design
-    return load_design(str(Path(__file__).resolve().parents[1] / "docs" / "designs" / name))
+    return load_design(str(Path(__file__).resolve().parents[2] / "docs" / "designs" / name))
 
 
 def _tree_rate(layouts: list[tuple[int, ...]], task, n: int = 120) -> tuple[float, int]:

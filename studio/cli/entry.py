@@ -4,7 +4,7 @@ is one line and the exit status of a stopped command (130 or 143)."""
 
 import sys
 
-from studio.cliargs import command_of, stopped  # light: what a stop during the start needs
+from studio.cli.args import command_of, stopped  # light: what a stop during the start needs
 from studio.lifetime import stop_on_signals
 
 
@@ -12,7 +12,7 @@ def run() -> int:
     """Install the signal handlers, then load and run the command line."""
     stop_on_signals()
     try:
-        from studio.cli import main  # (after the signal handlers, on purpose)
+        from studio.cli.main import main  # (after the signal handlers, on purpose)
     except KeyboardInterrupt as exc:          # a signal while the command line itself loads
         return stopped(command_of(sys.argv[1:]), exc)
     return main()

@@ -1,7 +1,7 @@
 """`python -m studio check` (fatigue budgets for CI) and `python -m studio report` (HTML).
 
-``add_commands(subparsers)`` adds both subcommands; ``COMMANDS`` maps their names to the
-command functions. Exit status: 0 when every budget holds, 1 when one does not, 2 on bad
+``add_commands(subparsers)`` adds both subcommands; ``cmd_check`` and ``cmd_report`` run
+them. Exit status: 0 when every budget holds, 1 when one does not, 2 on bad
 input (one line on stderr, checked before any simulation). Trials come from the store
 (``$STUDIO_SESSIONS/studio.sqlite``, else ``sessions/studio.sqlite``), so a repeated check or
 report of the same layouts costs nothing.
@@ -10,10 +10,13 @@ report of the same layouts costs nothing.
 from __future__ import annotations
 
 import argparse
+import shlex
+import sys
+from typing import Sequence
 
-from studio import cliargs
+from studio.cli import args as cliargs
+from studio.cli.executor_args import add_executor_arguments, executor_from_args
 from studio.errors import StudioError
-from studio.evaluate.executors import add_executor_arguments, executor_from_args
 from studio.glossary import measure_words, success_note
 
 
@@ -148,9 +151,10 @@ def check_text(result, names: tuple[str, str] | None = None) -> str:
 
 def cmd_check(args) -> tuple[dict, str, int]:
     """(payload, text, exit status): 1 when a budget fails, after writing the JUnit file."""
+    from studio.cli.junit import junit_xml
     from studio.evaluate.budget import ALPHA, Budgets, check_layout, check_request
     from studio.evaluate.population import distinct_bodies
-    from studio.junit import check_writable, junit_xml
+    from studio.outputs import check_output
     from studio.progress import Progress
     from studio.store import Store
     from studio.store.saved import layout_names, saved_cells
@@ -167,7 +171,7 @@ def cmd_check(args) -> tuple[dict, str, int]:
     base = saved_cells([args.baseline], design, "--baseline")[0] if args.baseline else None
     design, layout, baseline, _ = check_request(given, base, budgets, args.user, args.trials,
                                                 design)
-    junit = check_writable(args.junit) if args.junit else None
+    junit = check_output(args.junit, option="--junit") if args.junit else None
     store = Store()
     try:
         names = tuple(layout_names([layout] + ([baseline] if baseline is not None else []),
@@ -195,13 +199,14 @@ def cmd_check(args) -> tuple[dict, str, int]:
 
 
 def cmd_report(args) -> tuple[dict, str]:
+    from studio.evaluate.report import ReportError, check_request, write_report
+    from studio.outputs import check_output
     from studio.progress import Progress
-    from studio.report import check_out_path, check_request, command_line, write_report
     from studio.store import Store
     from studio.store.saved import layout_names, saved_cells
 
     design = _design(args)
-    check_out_path(args.out)
+    check_output(args.out, ".html", "--out", ReportError)
     _, layouts, _ = check_request(saved_cells(args.layout, design), design, args.user,
                                   args.trials, None,
                                   args.objective)
@@ -228,4 +233,7 @@ def cmd_report(args) -> tuple[dict, str]:
                      + "".join(f"\n  {v.sentence()}" for v in verdicts))
 
 
-COMMANDS = {"check": cmd_check, "report": cmd_report}
+def command_line(argv: Sequence[str] | None = None) -> str:
+    """The command that made the report, as the user typed it (for the provenance table)."""
+    args = list(sys.argv[1:] if argv is None else argv)
+    return "python -m studio " + " ".join(shlex.quote(a) for a in args)

@@ -13,8 +13,9 @@ import sys
 from pathlib import Path
 
 from studio.design.objectives import OBJECTIVES
+from studio.errors import StudioError
 from studio.lifetime import exit_status, ignore_signals, signal_name
-from studio.outputs import output_problem
+from studio.outputs import check_output
 
 #: The sections of `bench`, in the order they run (its --only choices).
 BENCH_SECTIONS = ("physics", "planner", "bodies", "population", "population-tree", "all-cores",
@@ -164,9 +165,10 @@ def output_file(suffix: str | None = None):
     """An argparse type: a file that can be written (checked before any work)."""
 
     def parse(text: str) -> str:
-        problem = output_problem(text, suffix)
-        if problem is not None:
-            raise argparse.ArgumentTypeError(problem)
+        try:
+            check_output(text, suffix)
+        except StudioError as exc:
+            raise argparse.ArgumentTypeError(str(exc)) from None
         return text
 
     parse.__name__ = "file name"
@@ -213,3 +215,12 @@ def placement_argument(p: argparse.ArgumentParser) -> None:
                    "right/tilt are ranges {min, max, step}: e.g. up=-0.20,distance=0.45 "
                    "(metres; tilt degrees; each value on its range's grid; keys left out "
                    "take the range's middle value)")
+
+
+def design_of(args, default: str = "three"):
+    """The command's design: --design, or the method's design named by --task/--buttons."""
+    from studio.design.design import resolve_design
+
+    return resolve_design(getattr(args, "design", None), getattr(args, "task", None),
+                          getattr(args, "buttons", None), default, getattr(args, "fatigue", None),
+                          getattr(args, "placement", None))

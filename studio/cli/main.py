@@ -21,20 +21,18 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import importlib
 import json
 import os
 import sys
-import time
-from dataclasses import replace
 from pathlib import Path
 
-from studio import cliargs
-from studio.budget_cli import COMMANDS as _BUDGET_COMMANDS
-from studio.budget_cli import add_commands as _add_budget_commands
-from studio.cliargs import BENCH_SECTIONS, command_of, stopped
-from studio.cliargs import Parser as _Parser
+from studio.cli import args as cliargs
+from studio.cli.args import BENCH_SECTIONS, command_of, stopped
+from studio.cli.args import Parser as _Parser
+from studio.cli.check_report import add_commands as _add_budget_commands
+from studio.cli.executor_args import add_executor_arguments
 from studio.errors import StudioError
-from studio.evaluate.executors import add_executor_arguments, executor_from_args
 
 EPILOG = ("exit status: 0 done (serve: also a stop by Ctrl+C or SIGTERM); 1 check: a budget "
           "fails, bench: a section could not be measured, any command: the Ray cluster was "
@@ -246,9 +244,11 @@ EXPORT_SUFFIXES = (".glb", ".json")
 
 def _export_path(text: str) -> str:
     """An argparse type: a writable .glb or .json file name."""
-    problem = cliargs.output_problem(text)
-    if problem is not None:
-        raise argparse.ArgumentTypeError(problem)
+    from studio.outputs import check_output
+    try:
+        check_output(text)
+    except StudioError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
     suffix = Path(text).suffix.lower()
     if suffix not in EXPORT_SUFFIXES:
         raise argparse.ArgumentTypeError(
@@ -293,15 +293,6 @@ def _design_arg(p: argparse.ArgumentParser, help_text: str | None = None,
     if fatigue:
         p.add_argument("--fatigue", default=None, choices=FATIGUE_MODELS, help=FATIGUE_HELP)
         cliargs.placement_argument(p)
-
-
-def design_of(args, default: str = "three"):
-    """The command's design: --design, or the method's design named by --task/--buttons."""
-    from studio.design.design import resolve_design
-
-    return resolve_design(getattr(args, "design", None), getattr(args, "task", None),
-                          getattr(args, "buttons", None), default, getattr(args, "fatigue", None),
-                          getattr(args, "placement", None))
 
 
 def _serve_args(s: argparse.ArgumentParser) -> None:
@@ -350,267 +341,6 @@ def _stdout_to_stderr():
             os.close(saved)
 
 
-def _effort_label(model: str) -> str:
-    """What the figure is, which way is better and what it compares with."""
-    from studio.glossary import measure_words
-    return measure_words(model)
-
-
-def _population_lines(pop, objective: str, model: str = "3cc-r") -> list[str]:
-    """One line per person (mean F, or the measure ``model`` names, SD, success) and the
-    population figures."""
-    from studio.evaluate.endurance_words import endurance_lines
-
-    w = pop.worst
-    f = "F" if model in ("3cc-r", "ce") else model.replace("-", " ")
-    lines = []
-    for p in pop.people:
-        lines.append(f"  {p.person.name!r} (share {p.share:.2f}): {f} = {p.evaluation.mean:.3f} "
-                     f"± {p.evaluation.std:.3f}, success {p.evaluation.success_rate:.0%}"
-                     + (" <- worst-off" if p is w else ""))
-        lines += endurance_lines(p.evaluation.endurance, "    ")
-    lines.append(f"population: mean {f} {pop.mean:.3f} (share-weighted), worst-off person "
-                 f"{w.person.name!r} {w.evaluation.mean:.3f}; --objective {objective} reports "
-                 + ("the mean" if objective == "mean" else f"the worst-off person's {f}"))
-    return lines
-
-
-def cmd_evaluate(args):
-    from studio.evaluate.comfort_measures import add_measures, button_line, measure_lines
-    from studio.evaluate.endurance_words import endurance_lines
-    from studio.evaluate.evaluation import check_request, get_user
-    from studio.evaluate.population import distinct_bodies, evaluate_population
-    from studio.glossary import placement_text
-    from studio.progress import Progress
-    from studio.sim.scene import scene_for
-    from studio.store.saved import saved_cells
-
-    design = design_of(args)
-    layout, task, _ = check_request(saved_cells([args.layout], design)[0], design, args.trials,
-                                    args.effort)
-    get_user(args.user, scene_for(task, design.people[0]))   # a bad user fails before the bar
-    with executor_from_args(args) as executor, \
-            Progress("evaluate", total=args.trials * len(distinct_bodies(design)),
-                     unit="trial") as bar:
-        t0 = time.perf_counter()
-        pop = evaluate_population(layout.cells, design, user=args.user, trials=args.trials,
-                                  seed=args.seed, effort_model=args.effort,
-                                  progress=bar.update_to, executor=executor)
-        wall = time.perf_counter() - t0          # what the designer waited, people and all
-    several = len(design.people) > 1
-    r = replace(pop.reduced(args.objective), wall_s=wall)
-    measure = {"endurance": "endurance (s)", "strength-left": "strength left (fraction)"}.get(
-        r.effort_model, "effort F")
-    what = (("population " if several else "") + measure
-            + (f" ({args.objective} over {len(design.people)} people)" if several else ""))
-    lines = [f"layout {layout} (design {design.name!r}, {r.user} user, {r.trials} "
-             f"trial{'s' if r.trials != 1 else ''}, "
-             f"seed {r.seed})",
-             f"{what} = {r.mean:.3f} ± {r.std:.3f} ({_effort_label(r.effort_model)})"
-             + (f", 95% CI of the mean {r.ci95[0]:.3f}-{r.ci95[1]:.3f}" if r.ci95 else "")]
-    payload = pop.to_json(args.objective) if several else r.to_json()
-    add_measures(payload, pop, layout.canvas)
-    lines += [f"  button {b.button + 1} {b.name!r} in cell {b.cell:2d}: F_{b.button + 1} = "
-              f"{b.mean:.3f}" + (f", {b.time_s:.2f} s per transition" if b.time_s else "")
-              + (_ce_zero() if r.effort_model == "ce" and round(b.mean, 3) == 0 else "")
-              + "; " + button_line(pb)
-              for b, pb in zip(r.per_button, payload["per_button"])]
-    if r.rest_effort:
-        lines.append(f"  rests between sequences: {r.rest_effort:.3f}")
-    lines.append(f"success {r.success_rate:.0%} of trials (higher is better), completion time "
-                 f"{r.completion_time_s:.2f} s (lower is better), wall {r.wall_s:.2f} s")
-    lines += measure_lines(payload["measures"])
-    if several:
-        lines += [f"  {p.person.name!r}: reach excess {m['reach_excess']:.3f} of arm length"
-                  for p, m in zip(pop.people, (e["measures"] for e in payload["people"]))]
-    if not several:
-        lines += endurance_lines(r.endurance)
-    if several:
-        lines += _population_lines(pop, args.objective, r.effort_model)
-    payload["wall_s"] = wall
-    if design.placement:            # a design with [canvas] ranges: where the canvas was
-        payload["placement"] = design.placement
-        lines.insert(1, "placement " + placement_text(design.placement))
-    return payload, "\n".join(lines)
-
-
-def _ce_zero() -> str:
-    """Why a Consumed Endurance F_i prints as 0.000 (studio.sim.fatigue.CE_THRESHOLD)."""
-    from studio.sim.fatigue import CE_THRESHOLD
-    return (f"  (the shoulder's load stayed below Consumed Endurance's {CE_THRESHOLD * 100:g} % "
-            "threshold: Rohmert's curve predicts no fatigue there, so CE counts nothing)")
-
-
-
-def _grid_text(cells, canvas, forbidden=()) -> list[str]:
-    """The cost map as text: a header of columns, then one line per row (top, middle,
-    bottom for three rows, else row 0, 1, ...) of 'cell: F'; a forbidden cell's F in
-    brackets, a cell no trial pressed 'unreachable'."""
-    bad = set(forbidden)
-
-    def entry(x) -> str:
-        v = "unreachable" if x.effort_mean is None else f"{x.effort_mean:.3f}"
-        return f"{x.cell:>{len(str(canvas.n_cells - 1))}}: " + (f"[{v}]" if x.cell in bad else v)
-
-    labels = (["top", "middle", "bottom"] if canvas.rows == 3
-              else [f"row {r}" for r in range(canvas.rows)])
-    entries = [entry(x) for x in cells]
-    w = max(len(e) for e in entries) + 2
-    lw = max(len(t) for t in labels) + 2
-    lines = [" " * lw + "".join(f"{'col ' + str(k):<{w}}" for k in range(canvas.cols)).rstrip()]
-    for r in range(canvas.rows):
-        row = entries[r * canvas.cols:(r + 1) * canvas.cols]
-        lines.append(f"{labels[r]:<{lw}}" + "".join(f"{e:<{w}}" for e in row).rstrip())
-    return lines
-
-
-def cmd_costmap(args):
-    from dataclasses import asdict
-
-    from studio.evaluate.evaluation import costmap_png, costmap_task, get_user
-    from studio.evaluate.population import costmap_population, distinct_bodies
-    from studio.glossary import measure_words
-    from studio.progress import Progress
-    from studio.sim.scene import scene_for
-
-    design = design_of(args)
-    task = costmap_task(design, args.button)
-    get_user(args.user, scene_for(task, design.people[0]))  # a bad user fails before any work
-    n = design.n_cells
-    several = len(design.people) > 1
-    with executor_from_args(args) as executor, \
-            Progress("costmap", total=n * len(distinct_bodies(design))) as bar:
-        t0 = time.perf_counter()
-        maps = costmap_population(design, args.user, trials=args.trials, seed=args.seed,
-                                  button=args.button, objective=args.objective,
-                                  progress=bar.update_to, executor=executor)
-        wall = time.perf_counter() - t0
-    cells = maps.cells
-    c = design.canvas
-    forbidden = tuple(sorted(design.constraints.forbidden))
-    size = task.button_sizes[0]
-    if args.png:
-        who = (f", population ({args.objective} over {len(design.people)} people; unreachable "
-               "where anyone cannot reach)" if several else "")
-        costmap_png(cells, args.png, title=f"Effort per cell, {args.user} user, "
-                    f"{size:.2f} m button{who}", trials=args.trials, seed=args.seed, canvas=c,
-                    forbidden=forbidden)
-    unreachable = [x.cell for x in cells if x.effort_mean is None]
-    head = (f"effort F of one press from rest of a {size:.2f} m button, design "
-            f"{design.name!r} (F: {measure_words()}; rows top to bottom, the user's left "
-            "first; 'cell: F')")
-    if several:
-        head += (f", population ({args.objective} over {len(design.people)} people; a cell "
-                 "anyone cannot reach is unreachable)")
-    lines = [head + ":", *_grid_text(cells, c, forbidden)]
-    if several:
-        for pm in maps.people:
-            lines += [f"person {pm.person.name!r} (share {pm.share:.2f})"
-                      + (f", cannot reach cells {','.join(map(str, pm.unreachable))}"
-                         if pm.unreachable else ", reaches every cell") + ":",
-                      *_grid_text(pm.cells, c, forbidden)]
-    if forbidden:
-        lines.append(f"[...]: forbidden cell (constraints.forbidden {','.join(map(str, forbidden))}"
-                     "): no button may use it; the value is what a press there would cost")
-    lines.append(f"mean success {sum(x.success_rate for x in cells) / n:.0%}"
-                 + (f", unreachable cells {','.join(map(str, unreachable))}" if unreachable
-                    else "") + f", wall {wall:.2f} s")
-    payload = {"user": args.user, "trials": args.trials, "seed": args.seed,
-               "design": design.ident(), "rows": c.rows, "cols": c.cols, "button_size": size,
-               "cells": [asdict(x) for x in cells], "wall_s": wall}
-    if several:
-        payload.update(maps.summary_json())
-    return payload, "\n".join(lines)
-
-
-def cmd_design(args):
-    from studio.design.describe import TEMPLATE, check_report
-    from studio.design.design import load_design, parse_design
-
-    if args.design_command == "check":
-        return check_report(load_design(args.file))
-    path = Path(args.file)
-    if path.exists() and not args.force:
-        raise StudioError(f"{args.file!r} exists; expected a new file name (or --force to "
-                          "replace it)")
-    parse_design(TEMPLATE, source="template")          # the template is itself valid
-    path.write_text(TEMPLATE, encoding="utf-8")
-    return ({"written": str(path)},
-            f"wrote {path}; edit it, then: python -m studio design check {path}")
-
-
-def cmd_export(args):
-    """`export`: the layout as .glb (``studio.design.export_glb``) or the layout JSON."""
-    from studio.design.export_glb import FRAME, layout_glb, panel_pose
-    from studio.design.space import LayoutSpace
-    from studio.store.saved import saved_cells
-
-    design = design_of(args)
-    cells = LayoutSpace(design).parse(saved_cells([args.layout], design)[0])
-    out = Path(args.out)
-    if out.suffix.lower() == ".glb":
-        data = layout_glb(cells, design, args.name)
-        kind = "glTF 2.0 binary"
-    else:
-        from studio.app.sessions import export_text
-        from studio.design.geometry import Layout
-        data = export_text(Layout.of(cells, design.canvas), design, args.name).encode("utf-8")
-        kind = "layout JSON"
-    try:
-        out.write_bytes(data)
-    except OSError as exc:
-        raise StudioError(f"--out {args.out!r} cannot be written ({exc.strerror}); expected a "
-                          "writable file") from None
-    pose = panel_pose(cells, design)
-    c = pose.canvas_centre
-    lines = [f"wrote {out} ({kind}, {len(data):,} bytes): layout {','.join(map(str, cells))} "
-             f"of design {design.name!r}"]
-    if kind.startswith("glTF"):
-        lines.append(f"frame: {FRAME}")
-        lines.append(f"  canvas {pose.width:.3f} x {pose.height:.3f} m, centre ({c[0]:+.3f}, "
-                     f"{c[1]:+.3f}, {c[2]:+.3f}) m, tilt {design.canvas.tilt:g} deg")
-        lines += [f"  {b.name} (cell {b.cell}, {b.size:.3f} m): ({b.position[0]:+.3f}, "
-                  f"{b.position[1]:+.3f}, {b.position[2]:+.3f}) m" for b in pose.buttons]
-    payload = {"out": str(out), "format": "glb" if kind.startswith("glTF") else "json",
-               "bytes": len(data), "layout": list(cells), "design": design.ident(),
-               "frame": FRAME, "canvas": {"width_m": pose.width, "height_m": pose.height,
-                                          "centre_m": list(c), "tilt_deg": design.canvas.tilt},
-               "buttons": [{"name": b.name, "cell": b.cell, "size_m": b.size,
-                            "position_m": list(b.position)} for b in pose.buttons]}
-    return payload, "\n".join(lines)
-
-
-def cmd_optimize(args):
-    from studio.optimize import cli_optimize
-    return cli_optimize(args)
-
-
-def cmd_compare(args):
-    from studio.evaluate.compare import cli_compare
-    return cli_compare(args)
-
-
-def cmd_placement(args):
-    from studio.evaluate.placement import cli_placement
-    return cli_placement(args)
-
-
-def cmd_train_motion(args):
-    from studio.users.train_motion import cli_train
-    return cli_train(args)
-
-
-def cmd_bench(args):
-    from studio.bench import run_bench
-    return run_bench(repeats=args.repeats, only=args.only, design=args.design,
-                     minutes=args.minutes)
-
-
-def cmd_validate(args):
-    from studio.evaluate.validation import cli_validate
-    return cli_validate(args)
-
-
 def cmd_serve(args) -> int:
     from studio.app.server import serve
     status = serve(host=args.host, port=args.port, open_browser=not args.no_browser,
@@ -619,17 +349,27 @@ def cmd_serve(args) -> int:
     return 0 if status is None else int(status)
 
 
-COMMANDS = {"serve": cmd_serve, "evaluate": cmd_evaluate, "optimize": cmd_optimize,
-            "compare": cmd_compare, "costmap": cmd_costmap, "placement": cmd_placement, "export": cmd_export, "train-motion": cmd_train_motion,
-            "bench": cmd_bench, "design": cmd_design, "validate": cmd_validate,
-            **_BUDGET_COMMANDS}
+#: Each command's function, as "module:function" under studio.cli, imported when it runs
+#: (so that --help and a bad option answer without loading the stages).
+COMMANDS = {"evaluate": "evaluate_cmd:cmd_evaluate", "costmap": "evaluate_cmd:cmd_costmap",
+            "optimize": "optimize_cmd:cmd_optimize", "compare": "compare_cmd:cmd_compare",
+            "placement": "placement_cmd:cmd_placement", "export": "design_cmd:cmd_export",
+            "design": "design_cmd:cmd_design", "train-motion": "train_cmd:cmd_train_motion",
+            "bench": "bench:cmd_bench", "validate": "validate_cmd:cmd_validate",
+            "check": "check_report:cmd_check", "report": "check_report:cmd_report"}
+
+
+def command_function(name: str):
+    """The function that runs command ``name`` (``COMMANDS``)."""
+    module, function = COMMANDS[name].split(":")
+    return getattr(importlib.import_module(f"studio.cli.{module}"), function)
 
 
 def _run(args) -> int:
     if args.command == "serve":
         return cmd_serve(args)
     with _stdout_to_stderr():
-        payload, text, *status = COMMANDS[args.command](args)   # (payload, text[, status])
+        payload, text, *status = command_function(args.command)(args)   # (payload, text[, status])
     _emit(args, payload, text)
     return status[0] if status else 0
 
