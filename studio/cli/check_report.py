@@ -14,7 +14,7 @@ import shlex
 import sys
 from typing import Sequence
 
-from studio.cli import args as cliargs
+from studio.cli import args as arguments
 from studio.cli.executor_args import add_executor_arguments, executor_from_args
 from studio.errors import StudioError
 from studio.glossary import measure_words, success_note
@@ -32,14 +32,14 @@ def _common(p: argparse.ArgumentParser, trials: int) -> None:
 
     p.add_argument("--design", default=None,
                    help="design file (.toml/.json) or built-in name (default: method-three)")
-    cliargs.task_argument(p)
+    arguments.task_argument(p)
     p.add_argument("--fatigue", default=None, choices=FATIGUE_MODELS, help=FATIGUE_HELP)
-    cliargs.placement_argument(p)
+    arguments.placement_argument(p)
     p.add_argument("--user", default="planner", help="planner | rl")
-    p.add_argument("--trials", type=cliargs.trials, default=trials,
+    p.add_argument("--trials", type=arguments.trials, default=trials,
                    help=f"paired trials per layout (default {trials})")
-    p.add_argument("--seed", type=cliargs.seed, default=0,
-                   help=f"first trial seed, 0-{cliargs.SEED_MAX} (trial k: seed + k)")
+    p.add_argument("--seed", type=arguments.seed, default=0,
+                   help=f"first trial seed, 0-{arguments.SEED_MAX} (trial k: seed + k)")
     add_executor_arguments(p)
     p.add_argument("--json", action="store_true", help="one JSON object on stdout")
 
@@ -78,7 +78,7 @@ def add_commands(subparsers) -> None:
                    "seeds)")
     c.add_argument("--alpha", type=_number, default=None, metavar="A",
                    help="significance level of the baseline test (default 0.05)")
-    c.add_argument("--junit", type=cliargs.output_file(), default=None, metavar="FILE",
+    c.add_argument("--junit", type=arguments.output_file(), default=None, metavar="FILE",
                    help="write a JUnit XML report here (one test case per budget)")
 
     r = subparsers.add_parser(
@@ -91,11 +91,11 @@ def add_commands(subparsers) -> None:
                    help="comma-separated cells, or a saved layout's name; repeat for each "
                    "layout")
     _common(r, trials=30)
-    r.add_argument("--costmap-trials", type=cliargs.trials, default=3,
+    r.add_argument("--costmap-trials", type=arguments.trials, default=3,
                    help="trials per cell of the cost map (default 3)")
-    r.add_argument("--out", type=cliargs.output_file(".html"), required=True,
+    r.add_argument("--out", type=arguments.output_file(".html"), required=True,
                    help="the HTML file to write, e.g. report.html")
-    cliargs.objective_argument(r)
+    arguments.objective_argument(r)
 
 
 def _design(args):

@@ -27,7 +27,7 @@ import os
 import sys
 from pathlib import Path
 
-from studio.cli import args as cliargs
+from studio.cli import args as arguments
 from studio.cli.args import BENCH_SECTIONS, command_of, stopped
 from studio.cli.args import Parser as _Parser
 from studio.cli.check_report import add_commands as _add_budget_commands
@@ -63,8 +63,8 @@ def build_parser() -> argparse.ArgumentParser:
                 "layouts with a simulated muscle-actuated arm.", epilog=EPILOG)
     p.add_argument("--version", action="version", version=_version())
     sub = p.add_subparsers(dest="command", parser_class=_Parser)
-    seed_help = f"trial seed, 0-{cliargs.SEED_MAX:,} (trial k uses seed + k)"
-    trials_help = f"seeded trials per layout, 1-{cliargs.TRIALS_MAX:,}"
+    seed_help = f"trial seed, 0-{arguments.SEED_MAX:,} (trial k uses seed + k)"
+    trials_help = f"seeded trials per layout, 1-{arguments.TRIALS_MAX:,}"
 
     s = _sub(sub, "serve", "the studio in the browser (the default command)")
     _serve_args(s)
@@ -73,12 +73,12 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--layout", required=True, help="comma-separated cells in button order, e.g. "
                    "8,9,10, or the name of a layout saved on the design")
     e.add_argument("--user", default="planner", help="planner | rl")
-    cliargs.task_argument(e)
+    arguments.task_argument(e)
     _design_arg(e)
-    e.add_argument("--trials", type=cliargs.trials, default=3, help=trials_help)
-    e.add_argument("--seed", type=cliargs.seed, default=0, help=seed_help)
+    e.add_argument("--trials", type=arguments.trials, default=3, help=trials_help)
+    e.add_argument("--seed", type=arguments.seed, default=0, help=seed_help)
     _effort_arg(e)
-    cliargs.objective_argument(e)
+    arguments.objective_argument(e)
     add_executor_arguments(e)
     e.add_argument("--json", action="store_true")
 
@@ -87,23 +87,23 @@ def build_parser() -> argparse.ArgumentParser:
     o.add_argument("--method", required=True,
                    help=" | ".join(METHODS + EXTRA_METHODS + FRONT_ONLY_METHODS)
                    + " (nsga2: with --objectives only)")
-    cliargs.task_and_buttons_arguments(o)
+    arguments.task_and_buttons_arguments(o)
     _design_arg(o, "a design file (.toml/.json) or built-in name: every method proposes only "
                    "layouts its constraints allow; default: the method's three-button design")
     o.add_argument("--user", default="planner", help="planner | rl")
-    o.add_argument("--budget", type=cliargs.budget, default=None,
-                   help=f"evaluations (distinct layouts), 1-{cliargs.BUDGET_MAX:,} "
+    o.add_argument("--budget", type=arguments.budget, default=None,
+                   help=f"evaluations (distinct layouts), 1-{arguments.BUDGET_MAX:,} "
                         "(default: the method's)")
-    o.add_argument("--trials", type=cliargs.trials, default=1, help=trials_help)
-    o.add_argument("--seed", type=cliargs.seed, default=0, help=seed_help + "; also the method's seed")
-    o.add_argument("--method-seed", type=cliargs.seed, default=None,
-                   help="the method's own seed, 0-" + f"{cliargs.SEED_MAX:,}"
+    o.add_argument("--trials", type=arguments.trials, default=1, help=trials_help)
+    o.add_argument("--seed", type=arguments.seed, default=0, help=seed_help + "; also the method's seed")
+    o.add_argument("--method-seed", type=arguments.seed, default=None,
+                   help="the method's own seed, 0-" + f"{arguments.SEED_MAX:,}"
                         " (default: --seed), so that runs of one method on different "
                         "seeds score layouts on the same trials")
     o.add_argument("--fresh-seeds", action="store_true",
                    help="new trial seeds for every evaluation (the method's noisy setting); "
                         "default: every layout on the same seeds")
-    cliargs.objective_argument(o)
+    arguments.objective_argument(o)
     _effort_arg(o, "what is optimized: ")
     o.add_argument("--objectives", type=_objectives_type, default=None,
                    help="two or more of effort,time,neck,reach (effort: the --effort "
@@ -115,9 +115,9 @@ def build_parser() -> argparse.ArgumentParser:
     o.add_argument("--weights", type=_weights_type, default=None,
                    help="e.g. effort=1,time=0.5: every method minimizes this weighted sum of "
                         "the measures (as --objectives names them) in place of effort")
-    o.add_argument("--batch", type=cliargs.int_range(1, cliargs.BATCH_MAX), default=1,
+    o.add_argument("--batch", type=arguments.int_range(1, arguments.BATCH_MAX), default=1,
                    help="layouts random and bo propose at once, evaluated together on the "
-                        f"executor, 1-{cliargs.BATCH_MAX:,} (default 1; random: the same "
+                        f"executor, 1-{arguments.BATCH_MAX:,} (default 1; random: the same "
                         "layouts whatever the batch; bo: Ax's batch of trials)")
     add_executor_arguments(o)
     o.add_argument("--json", action="store_true")
@@ -126,29 +126,29 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--layout", action="append", required=True,
                    help="cells (8,9,10) or a saved layout's name; repeat for each layout")
     c.add_argument("--user", default="planner")
-    cliargs.task_argument(c)
+    arguments.task_argument(c)
     _design_arg(c)
-    c.add_argument("--trials", type=cliargs.trials, default=30, help=trials_help)
-    c.add_argument("--seed", type=cliargs.seed, default=0, help=seed_help)
+    c.add_argument("--trials", type=arguments.trials, default=30, help=trials_help)
+    c.add_argument("--seed", type=arguments.seed, default=0, help=seed_help)
     _effort_arg(c)
-    c.add_argument("--png", type=cliargs.output_file(".png"), default=None,
+    c.add_argument("--png", type=arguments.output_file(".png"), default=None,
                    help="write a box plot here")
-    cliargs.objective_argument(c)
+    arguments.objective_argument(c)
     add_executor_arguments(c)
     c.add_argument("--json", action="store_true")
 
     m = _sub(sub, "costmap", "effort of one press from rest in each cell of the grid")
     m.add_argument("--user", default="planner")
-    cliargs.task_argument(m)
+    arguments.task_argument(m)
     _design_arg(m)
     m.add_argument("--button", default=None,
                    help="the design's button whose size is pressed (default: the most pressed)")
-    m.add_argument("--trials", type=cliargs.trials, default=3, help=trials_help)
-    m.add_argument("--seed", type=cliargs.seed, default=0, help=seed_help)
-    m.add_argument("--png", type=cliargs.output_file(".png"), default=None,
+    m.add_argument("--trials", type=arguments.trials, default=3, help=trials_help)
+    m.add_argument("--seed", type=arguments.seed, default=0, help=seed_help)
+    m.add_argument("--png", type=arguments.output_file(".png"), default=None,
                    help="write a rows x cols heatmap here (the population's with several "
                         "people)")
-    cliargs.objective_argument(m)
+    arguments.objective_argument(m)
     add_executor_arguments(m)
     m.add_argument("--json", action="store_true")
 
@@ -161,10 +161,10 @@ def build_parser() -> argparse.ArgumentParser:
     from studio.design.design import FATIGUE_HELP, FATIGUE_MODELS
     pl.add_argument("--fatigue", default=None, choices=FATIGUE_MODELS, help=FATIGUE_HELP)
     pl.add_argument("--user", default="planner", help="planner | rl")
-    pl.add_argument("--trials", type=cliargs.trials, default=1, help=trials_help + " (default 1)")
-    pl.add_argument("--seed", type=cliargs.seed, default=0, help=seed_help)
+    pl.add_argument("--trials", type=arguments.trials, default=1, help=trials_help + " (default 1)")
+    pl.add_argument("--seed", type=arguments.seed, default=0, help=seed_help)
     _effort_arg(pl)
-    pl.add_argument("--png", type=cliargs.output_file(".png"), default=None,
+    pl.add_argument("--png", type=arguments.output_file(".png"), default=None,
                     help="write heatmap slices of F over the ranged keys here")
     add_executor_arguments(pl)
     pl.add_argument("--json", action="store_true")
@@ -175,23 +175,23 @@ def build_parser() -> argparse.ArgumentParser:
     x.add_argument("--layout", required=True, help="comma-separated cells in button order, or "
                    "the name of a layout saved on the design")
     _design_arg(x, fatigue=False)
-    cliargs.placement_argument(x)
-    cliargs.task_argument(x)
+    arguments.placement_argument(x)
+    arguments.task_argument(x)
     x.add_argument("--name", default="layout", help="the layout's name in the file")
     x.add_argument("--out", type=_export_path, required=True, metavar="FILE",
                    help="panel.glb (glTF 2.0 binary) or layout.json (the Sessions tab's JSON)")
     x.add_argument("--json", action="store_true")
 
     t = _sub(sub, "train-motion", "train the RL motion agent (PPO)")
-    steps = cliargs.int_range(1, cliargs.STEPS_MAX)
+    steps = arguments.int_range(1, arguments.STEPS_MAX)
     t.add_argument("--steps", type=steps, default=None, help="PPO control steps")
     t.add_argument("--resume", action="store_true")
-    t.add_argument("--seed", type=cliargs.seed, default=0)
-    t.add_argument("--out", type=cliargs.output_dir, default=None,
+    t.add_argument("--seed", type=arguments.seed, default=0)
+    t.add_argument("--out", type=arguments.output_dir, default=None,
                    help="model directory (default models/)")
-    t.add_argument("--bc-steps", type=cliargs.int_range(0, cliargs.STEPS_MAX), default=None,
+    t.add_argument("--bc-steps", type=arguments.int_range(0, arguments.STEPS_MAX), default=None,
                    help="behaviour-cloning control steps before PPO (0: no warm start)")
-    t.add_argument("--episode-s", type=cliargs.float_range(0.0, 600.0, "s"), default=None,
+    t.add_argument("--episode-s", type=arguments.float_range(0.0, 600.0, "s"), default=None,
                    help="fine-tuning episode length (s), at most 600")
     t.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     _design_arg(t, "validate the policy on this design for each of its people (no "
@@ -200,11 +200,11 @@ def build_parser() -> argparse.ArgumentParser:
                 "on", fatigue=False)
 
     b = _sub(sub, "bench", "speed as ratios against raw MuJoCo stepping (progress on stderr)")
-    b.add_argument("--repeats", type=cliargs.int_range(1, cliargs.REPEATS_MAX), default=5)
+    b.add_argument("--repeats", type=arguments.int_range(1, arguments.REPEATS_MAX), default=5)
     b.add_argument("--only", type=_sections, default=None, metavar="SECTION[,SECTION]",
                    help="run only these sections: " + ", ".join(BENCH_SECTIONS)
                         + " (e.g. --only physics for a few seconds; soak runs only when named)")
-    b.add_argument("--minutes", type=cliargs.float_range(0.1, cliargs.SOAK_MINUTES_MAX),
+    b.add_argument("--minutes", type=arguments.float_range(0.1, arguments.SOAK_MINUTES_MAX),
                    default=30.0, help="soak: minutes of moves in the studio (default 30)")
     b.add_argument("--json", action="store_true")
     _design_arg(b, "also time this design (default: the 4 x 8 example of docs/designs)",
@@ -223,7 +223,7 @@ def build_parser() -> argparse.ArgumentParser:
     gc.add_argument("file", help="a .toml or .json design file, or a built-in name")
     gc.add_argument("--json", action="store_true")
     gn = _sub(gs, "new", "write a commented template design file")
-    gn.add_argument("file", type=cliargs.output_file(".toml"), help="the .toml file to write")
+    gn.add_argument("file", type=arguments.output_file(".toml"), help="the .toml file to write")
     gn.add_argument("--force", action="store_true", help="replace an existing file")
     _add_budget_commands(sub)   # check, report
     return p
@@ -292,17 +292,17 @@ def _design_arg(p: argparse.ArgumentParser, help_text: str | None = None,
                    "(method-three, method-five); default: the method's three-button design")
     if fatigue:
         p.add_argument("--fatigue", default=None, choices=FATIGUE_MODELS, help=FATIGUE_HELP)
-        cliargs.placement_argument(p)
+        arguments.placement_argument(p)
 
 
 def _serve_args(s: argparse.ArgumentParser) -> None:
     s.add_argument("--host", default="127.0.0.1")
-    s.add_argument("--port", type=cliargs.port, default=8080, help="0-65535 (0: any free port)")
+    s.add_argument("--port", type=arguments.port, default=8080, help="0-65535 (0: any free port)")
     s.add_argument("--no-browser", action="store_true")
     s.add_argument("--allow-remote", action="store_true",
                    help="required to bind to an address other than loopback")
     _design_arg(s, "open the studio with this design", fatigue=False)
-    s.add_argument("--sessions", type=cliargs.output_dir, default=None,
+    s.add_argument("--sessions", type=arguments.output_dir, default=None,
                    help="sessions directory (default sessions/)")
 
 
