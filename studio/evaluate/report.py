@@ -1,4 +1,5 @@
-"""`python -m studio report`: one self-contained HTML file that shows why a layout won.
+"""The report: one self-contained HTML file that shows why a layout won (``python -m studio
+report``, ``studio.cli.check_report``; the studio's Compare tab offers it as a download).
 
 ``build_report`` evaluates the layouts of any design on the same seeded trials for every
 person of the design (``compare_layouts`` over the population: Friedman over all,
