@@ -638,7 +638,7 @@ REPLAYS = (("rl", 12), ("bo", 3), ("random", 20))
 
 def run_optimize_replay(r: Runner) -> dict:
     return {m: r.studio("--seeds", str(n), "--method", m, store="replay",
-                        module="studio.cli.method_seeds") for m, n in REPLAYS}
+                        module="studio.cli.method_seeds_cmd") for m, n in REPLAYS}
 
 
 def render_optimize_replay(d: dict) -> dict[str, str]:

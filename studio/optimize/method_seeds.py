@@ -6,9 +6,9 @@ method costs store lookups instead of simulations (the same code path, every
 evaluation a store hit). Only the method's own seed (``method_seed``) varies::
 
     python -m studio optimize --method exhaustive            # fills the store once
-    python -m studio.cli.method_seeds --method rl --seeds 12
-    python -m studio.cli.method_seeds --method bo --seeds 6 --budget 265
-    python -m studio.cli.method_seeds --design FILE --method random --seeds 5
+    python -m studio.cli.method_seeds_cmd --method rl --seeds 12
+    python -m studio.cli.method_seeds_cmd --method bo --seeds 6 --budget 265
+    python -m studio.cli.method_seeds_cmd --design FILE --method random --seeds 5
 
 Prints, per method seed, the evaluation at which the best layout first came within
 ``--gap`` of the optimum, and the gap after ``--at`` evaluations and at the end.

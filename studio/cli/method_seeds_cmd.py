@@ -1,4 +1,4 @@
-"""``python -m studio.cli.method_seeds --method M [--seeds N] [--budget B] [--design FILE]``:
+"""``python -m studio.cli.method_seeds_cmd --method M [--seeds N] [--budget B] [--design FILE]``:
 how reliable a method is, over several method seeds on one objective
 (``studio.optimize.method_seeds.replay``). Exit status 2 and one line on bad input."""
 
@@ -15,7 +15,7 @@ from studio.optimize import method_seeds
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = _Parser(prog="python -m studio.cli.method_seeds", description=method_seeds.__doc__.splitlines()[0])
+    p = _Parser(prog="python -m studio.cli.method_seeds_cmd", description=method_seeds.__doc__.splitlines()[0])
     p.add_argument("--method", required=True)
     p.add_argument("--design", default=None, metavar="FILE",
                    help="a design file or built-in name (default: method-three)")
@@ -34,7 +34,7 @@ def main(argv: list[str] | None = None) -> int:
         out = method_seeds.replay(args.method, list(range(args.seeds)), args.budget, args.trials, args.seed,
                      at=args.at, store=store, design=design)
     except StudioError as exc:
-        sys.stderr.write(f"studio.cli.method_seeds: error: {exc}\n")
+        sys.stderr.write(f"studio.cli.method_seeds_cmd: error: {exc}\n")
         return 2
     if args.json:
         sys.stdout.write(json.dumps(out) + "\n")
