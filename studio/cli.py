@@ -151,6 +151,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="write a rows x cols heatmap here (the population's with several "
                         "people)")
     cliargs.objective_argument(m)
+    _effort_arg(m, "the figure mapped (endurance, strength-left: pressing the button over "
+                "and over for the design's long task, the person who fares worst per cell "
+                "with several people): ")
     add_executor_arguments(m)
     m.add_argument("--json", action="store_true")
 
@@ -474,6 +477,9 @@ def cmd_costmap(args):
     from studio.sim.scene import scene_for
 
     design = design_of(args)
+    if args.effort in ("endurance", "strength-left"):      # over the design's long task
+        from studio.evaluate.endurance_map import cli_endurance_costmap
+        return cli_endurance_costmap(args, design)
     task = costmap_task(design, args.button)
     get_user(args.user, scene_for(task, design.people[0]))  # a bad user fails before any work
     n = design.n_cells
@@ -483,7 +489,8 @@ def cmd_costmap(args):
         t0 = time.perf_counter()
         maps = costmap_population(design, args.user, trials=args.trials, seed=args.seed,
                                   button=args.button, objective=args.objective,
-                                  progress=bar.update_to, executor=executor)
+                                  effort_model=args.effort, progress=bar.update_to,
+                                  executor=executor)
         wall = time.perf_counter() - t0
     cells = maps.cells
     c = design.canvas
@@ -494,11 +501,12 @@ def cmd_costmap(args):
                "where anyone cannot reach)" if several else "")
         costmap_png(cells, args.png, title=f"Effort per cell, {args.user} user, "
                     f"{size:.2f} m button{who}", trials=args.trials, seed=args.seed, canvas=c,
-                    forbidden=forbidden)
+                    forbidden=forbidden, label=None if args.effort == "3cc-r"
+                    else f"F: {measure_words(args.effort)}")
     unreachable = [x.cell for x in cells if x.effort_mean is None]
     head = (f"effort F of one press from rest of a {size:.2f} m button, design "
-            f"{design.name!r} (F: {measure_words()}; rows top to bottom, the user's left "
-            "first; 'cell: F')")
+            f"{design.name!r} (F: {measure_words(args.effort)}; rows top to bottom, the "
+            "user's left first; 'cell: F')")
     if several:
         head += (f", population ({args.objective} over {len(design.people)} people; a cell "
                  "anyone cannot reach is unreachable)")

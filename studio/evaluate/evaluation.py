@@ -224,11 +224,18 @@ def check_request(layout: Layout | str | tuple, task: str | Task | Design, trial
     else:
         task = get_task(task)
         layout = task.layout(layout)
+    check_long_effort(task, effort_model)
+    return layout, task, check_trials(trials)
+
+
+def check_long_effort(task: Task, effort_model: str) -> str:
+    """``effort_model`` if ``task`` can be scored by it; LayoutError naming it otherwise
+    (endurance and strength left need a long task or fatigue acting)."""
     check_effort_model(effort_model)
     if effort_model in HIGHER_IS_BETTER and not (task.is_long or task.acting):
         raise LayoutError(f"--effort {effort_model} needs a long task (task.minutes in the "
                           "design) or --fatigue acting; the method's trial has no endurance")
-    return layout, task, check_trials(trials)
+    return effort_model
 
 
 def design_ident(design: Design | None) -> dict | None:
@@ -340,11 +347,12 @@ def costmap_people(people: Sequence[Person | None], user: str = "planner", trial
 
 def costmap_png(cells: list[CellCost], path: str, title: str = "Effort per cell",
                 trials: int | None = None, seed: int | None = None,
-                canvas: Canvas = CANVAS, forbidden: Sequence[int] = ()) -> None:
-    """``costmap_figure`` written to ``path`` (its title also in the PNG's Title metadata)."""
+                canvas: Canvas = CANVAS, forbidden: Sequence[int] = (), **figure) -> None:
+    """``costmap_figure`` written to ``path`` (its title also in the PNG's Title metadata);
+    ``figure``: its keyword arguments (another figure than F)."""
     import matplotlib.pyplot as plt
 
-    fig = costmap_figure(cells, title, trials, seed, canvas, forbidden)
+    fig = costmap_figure(cells, title, trials, seed, canvas, forbidden, **figure)
     fig.savefig(path, metadata={"Title": costmap_title(title, trials, seed)})
     plt.close(fig)
 
@@ -360,10 +368,18 @@ def costmap_title(title: str, trials: int | None = None, seed: int | None = None
 
 def costmap_figure(cells: list[CellCost], title: str = "Effort per cell",
                    trials: int | None = None, seed: int | None = None,
-                   canvas: Canvas = CANVAS, forbidden: Sequence[int] = ()):
+                   canvas: Canvas = CANVAS, forbidden: Sequence[int] = (), *,
+                   value: Callable[[CellCost], float | None] | None = None,
+                   text: Callable[[CellCost], str] | None = None, label: str | None = None,
+                   higher_is_better: bool = False):
     """A rows x cols heatmap (a matplotlib Figure) with each cell's number and mean effort
     (and success when below 1); a cell no trial pressed says "unreachable", a ``forbidden``
     cell is hatched and says so (its value is kept: what it would cost).
+
+    Another figure than F (``studio.evaluate.endurance_map``): ``value`` of a cell (None:
+    unreachable), ``text`` its words in the cell, ``label`` what it is with its unit and
+    direction (title and colour bar); ``higher_is_better`` turns the colours round, so
+    dark is always the worse end.
 
     ``trials`` and ``seed`` (those of ``costmap``) are named in the title, which is wrapped
     to the figure's width above the map and its colour bar (constrained layout), so it is
@@ -377,21 +393,23 @@ def costmap_figure(cells: list[CellCost], title: str = "Effort per cell",
 
     from studio.glossary import measure_note, measure_words
 
-    title = (costmap_title(title, trials, seed)
-             + f" (user's view: left is the user's left; F: {measure_words()})")
+    value = value or (lambda c: c.effort_mean)
+    words = text or (lambda c: f"{c.effort_mean:.2f}")
+    title = (costmap_title(title, trials, seed) + " (user's view: left is the user's left; "
+             + (label if label else f"F: {measure_words()}") + ")")
     rows, cols = canvas.rows, canvas.cols
     grid = np.full((rows, cols), np.nan)
     for c in cells:
-        if c.effort_mean is not None:
-            grid[c.cell // cols, c.cell % cols] = c.effort_mean
+        if value(c) is not None:
+            grid[c.cell // cols, c.cell % cols] = value(c)
     width_in = 1.25 * cols + 1.5
     fig, ax = plt.subplots(figsize=(width_in, 1.2 * rows + 1.1), dpi=120, layout="constrained")
-    im = ax.imshow(grid, cmap="magma_r")
+    im = ax.imshow(grid, cmap="magma" if higher_is_better else "magma_r")
     small = cols > 6
     bad = set(forbidden)
     for c in cells:
         r, k = divmod(c.cell, cols)
-        text = f"{c.effort_mean:.2f}" if c.effort_mean is not None else "unreachable"
+        text = words(c) if value(c) is not None else "unreachable"
         if c.success_rate < 1:
             text += f"\n{c.success_rate:.0%} ok"
         if c.cell in bad:
@@ -399,7 +417,8 @@ def costmap_figure(cells: list[CellCost], title: str = "Effort per cell",
             ax.add_patch(Rectangle((k - 0.5, r - 0.5), 1, 1, fill=False, hatch="///",
                                    edgecolor="0.5", linewidth=0))
         v = grid[r, k]
-        dark = np.isfinite(v) and v > np.nanmean(grid)
+        dark = np.isfinite(v) and ((v < np.nanmean(grid)) if higher_is_better
+                                   else (v > np.nanmean(grid)))
         ax.text(k, r, f"{c.cell}\n{text}", ha="center", va="center",
                 fontsize=8 if small else 10, color="white" if dark else "black")
     ax.set_xticks(range(cols), [f"col {k}" for k in range(cols)])
@@ -408,5 +427,6 @@ def costmap_figure(cells: list[CellCost], title: str = "Effort per cell",
     fontsize = 10
     chars = int(width_in * 72 / (0.55 * fontsize))      # characters that fit the width
     fig.suptitle("\n".join(textwrap.wrap(title, chars)), fontsize=fontsize)
-    fig.colorbar(im, ax=ax, label="\n".join(textwrap.wrap(f"F ({measure_note()})", 34)))
+    fig.colorbar(im, ax=ax, label="\n".join(textwrap.wrap(label or f"F ({measure_note()})",
+                                                          34)))
     return fig
