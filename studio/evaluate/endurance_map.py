@@ -247,13 +247,15 @@ def grid_text(cells: Sequence[EnduranceCell], canvas, effort_model: str,
 
 
 def task_phrase(task: Task) -> str:
-    """'the 0.5-minute task (0.3 s rest between presses, a 30 s break every 3 min; acting
-    fatigue, fast scheme)'."""
+    """'over and over for the 0.5-minute task (0.3 s rest between presses, a 30 s break
+    every 3 min; acting fatigue, fast scheme)', or 'once from rest (acting fatigue)'."""
+    if not task.is_long:
+        return f"once from rest ({task.fatigue} fatigue)"
     rest = f"{task.rest_s:g} s rest between presses"
     if task.break_every_s > 0 and task.break_s > 0:
         rest += f", a {task.break_s:g} s break every {task.break_every_s / 60:g} min"
-    return (f"{task_words({'minutes': task.minutes})} ({rest}; {task.fatigue} fatigue, "
-            f"{task.scheme} scheme)")
+    return (f"over and over for {task_words({'minutes': task.minutes})} ({rest}; "
+            f"{task.fatigue} fatigue, {task.scheme} scheme)")
 
 
 def cli_endurance_costmap(args, design: Design) -> tuple[dict, str]:
@@ -287,14 +289,14 @@ def cli_endurance_costmap(args, design: Design) -> tuple[dict, str]:
         who = (f", population (the person who fares worst per cell of {len(design.people)} "
                "people)" if several else "")
         costmap_png(list(cells), args.png,
-                    title=f"{model.replace('-', ' ').capitalize()} per cell over "
-                          f"{task_words({'minutes': task.minutes})}, {args.user} user, "
-                          f"{size:.2f} m button pressed over and over{who}",
+                    title=f"{model.replace('-', ' ').capitalize()} per cell, a "
+                          f"{size:.2f} m button pressed {task_phrase(task)}, {args.user} "
+                          f"user{who}",
                     trials=args.trials, seed=args.seed, canvas=c, forbidden=forbidden,
                     value=lambda x: x.value(model), text=lambda x: x.words(model, True),
                     label=what, higher_is_better=True)
-    head = (f"{what} of a person who presses one {size:.2f} m button in each cell over and "
-            f"over for {task_phrase(task)}, design {design.name!r}, {args.user} user, "
+    head = (f"{what} of a person who presses one {size:.2f} m button in each cell "
+            f"{task_phrase(task)}, design {design.name!r}, {args.user} user, "
             f"{args.trials} trial{'s' if args.trials != 1 else ''}, seed {args.seed} "
             "(rows top to bottom, the user's left first; 'cell: value'"
             + ("; strength left: the weakest region, then the weakest muscle" if
