@@ -1,5 +1,6 @@
 """``python -m studio evaluate`` (effort of one layout over seeded trials) and ``python -m
-studio costmap`` (effort of one press from rest in each cell), as (JSON payload, text)."""
+studio costmap`` (effort of one press from rest in each cell, or with ``--effort endurance|strength-left``
+what a long task of presses there leaves), as (JSON payload, text)."""
 
 from __future__ import annotations
 
@@ -133,6 +134,8 @@ def cmd_costmap(args):
     from studio.sim.scene import scene_for
 
     design = design_of(args)
+    if args.effort in ("endurance", "strength-left"):      # over the design's long task
+        return cmd_endurance_costmap(args, design)
     task = costmap_task(design, args.button)
     get_user(args.user, scene_for(task, design.people[0]))  # a bad user fails before any work
     n = design.n_cells
@@ -142,7 +145,8 @@ def cmd_costmap(args):
         t0 = time.perf_counter()
         maps = costmap_population(design, args.user, trials=args.trials, seed=args.seed,
                                   button=args.button, objective=args.objective,
-                                  progress=bar.update_to, executor=executor)
+                                  effort_model=args.effort, progress=bar.update_to,
+                                  executor=executor)
         wall = time.perf_counter() - t0
     cells = maps.cells
     c = design.canvas
@@ -153,11 +157,12 @@ def cmd_costmap(args):
                "where anyone cannot reach)" if several else "")
         costmap_png(cells, args.png, title=f"Effort per cell, {args.user} user, "
                     f"{size:.2f} m button{who}", trials=args.trials, seed=args.seed, canvas=c,
-                    forbidden=forbidden)
+                    forbidden=forbidden, label=None if args.effort == "3cc-r"
+                    else f"F: {measure_words(args.effort)}")
     unreachable = [x.cell for x in cells if x.effort_mean is None]
     head = (f"effort F of one press from rest of a {size:.2f} m button, design "
-            f"{design.name!r} (F: {measure_words()}; rows top to bottom, the user's left "
-            "first; 'cell: F')")
+            f"{design.name!r} (F: {measure_words(args.effort)}; rows top to bottom, the "
+            "user's left first; 'cell: F')")
     if several:
         head += (f", population ({args.objective} over {len(design.people)} people; a cell "
                  "anyone cannot reach is unreachable)")
@@ -179,4 +184,96 @@ def cmd_costmap(args):
                "cells": [asdict(x) for x in cells], "wall_s": wall}
     if several:
         payload.update(maps.summary_json())
+    return payload, "\n".join(lines)
+
+
+def cmd_endurance_costmap(args, design) -> tuple[dict, str]:
+    """`python -m studio costmap --effort endurance|strength-left`: (JSON payload, text).
+    Refuses a design without a long task or fatigue acting before any simulation."""
+    from dataclasses import asdict
+
+    from studio.evaluate.endurance_map import (
+        FIGURE_WORDS,
+        check_long_costmap,
+        endurance_map,
+        grid_text,
+        task_phrase,
+    )
+    from studio.evaluate.endurance_words import STRENGTH_UNIT, strength_phrase
+    from studio.evaluate.evaluation import check_trials, costmap_png, get_user
+    from studio.evaluate.population import distinct_bodies
+    from studio.evaluate.trial import HIGHER_IS_BETTER
+    from studio.progress import Progress
+    from studio.sim.scene import scene_for
+
+    model = args.effort
+    if model not in HIGHER_IS_BETTER:
+        raise ValueError(f"{model!r} is not a long cost map's figure")
+    task = check_long_costmap(design, model, args.button)
+    check_trials(args.trials)
+    get_user(args.user, scene_for(task, design.people[0]))   # a bad user fails before the bar
+    n = design.n_cells
+    several = len(design.people) > 1
+    with executor_from_args(args) as executor, \
+            Progress("costmap", total=n * len(distinct_bodies(design))) as bar:
+        t0 = time.perf_counter()
+        emap = endurance_map(design, model, args.user, args.trials, args.seed, args.button,
+                             bar.update_to, executor=executor)
+        wall = time.perf_counter() - t0
+    cells = emap.cells
+    c = design.canvas
+    forbidden = tuple(sorted(design.constraints.forbidden))
+    size = task.button_sizes[0]
+    what = FIGURE_WORDS[model]
+    if args.png:
+        who = (f", population (the person who fares worst per cell of {len(design.people)} "
+               "people)" if several else "")
+        costmap_png(list(cells), args.png,
+                    title=f"{model.replace('-', ' ').capitalize()} per cell, a "
+                          f"{size:.2f} m button pressed {task_phrase(task)}, {args.user} "
+                          f"user{who}",
+                    trials=args.trials, seed=args.seed, canvas=c, forbidden=forbidden,
+                    value=lambda x: x.value(model), text=lambda x: x.words(model, True),
+                    label=what, higher_is_better=True)
+    head = (f"{what} of a person who presses one {size:.2f} m button in each cell "
+            f"{task_phrase(task)}, design {design.name!r}, {args.user} user, "
+            f"{args.trials} trial{'s' if args.trials != 1 else ''}, seed {args.seed} "
+            "(rows top to bottom, the user's left first; 'cell: value'"
+            + ("; strength left: the weakest region, then the weakest muscle" if
+               model == "strength-left" else "") + ")")
+    if several:
+        head += (f", population: the person who fares worst in each cell of "
+                 f"{len(design.people)} people (a cell anyone cannot reach is unreachable)")
+    lines = [head + ":", *grid_text(cells, c, model, forbidden)]
+    if several:
+        worst = [f"{x.cell}: {x.person}" for x in cells if x.person]
+        lines.append("who fares worst: " + "; ".join(worst))
+        for pm in emap.people:
+            lines += [f"person {pm.person.name!r} (share {pm.share:.2f})"
+                      + (f", cannot reach cells {','.join(map(str, pm.unreachable))}"
+                         if pm.unreachable else ", reaches every cell") + ":",
+                      *grid_text(pm.cells, c, model, forbidden)]
+    if forbidden:
+        lines.append(f"[...]: forbidden cell (constraints.forbidden "
+                     f"{','.join(map(str, forbidden))}): no button may use it; the value is "
+                     "what pressing there would leave")
+    reached = [x for x in cells if x.reached]
+    if reached:
+        low = min(reached, key=lambda x: x.rank(model))
+        lines.append(f"least {what.split(' (')[0]}: cell {low.cell}, {low.words(model)}"
+                     + (f" ({low.person})" if several else "")
+                     + (f"; strength left there ({STRENGTH_UNIT}): "
+                        f"{strength_phrase(low.strength_left)}" if model == "endurance" else ""))
+    unreachable = [x.cell for x in cells if not x.reached]
+    lines.append(f"mean success {sum(x.success_rate for x in cells) / n:.0%} (higher is "
+                 "better)" + (f", unreachable cells {','.join(map(str, unreachable))}"
+                              if unreachable else "") + f", wall {wall:.2f} s")
+    payload = {"user": args.user, "trials": args.trials, "seed": args.seed,
+               "design": design.ident(), "rows": c.rows, "cols": c.cols, "button_size": size,
+               "effort": model, "minutes": task.minutes, "fatigue": task.fatigue,
+               "rest_s": task.rest_s, "cells": [asdict(x) for x in cells], "wall_s": wall}
+    if several:
+        payload.update(emap.summary_json())
+    if args.png:
+        payload["png"] = str(args.png)
     return payload, "\n".join(lines)

@@ -149,6 +149,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="write a rows x cols heatmap here (the population's with several "
                         "people)")
     arguments.objective_argument(m)
+    _effort_arg(m, "the figure mapped (endurance, strength-left: pressing the button over "
+                "and over for the design's long task, the person who fares worst per cell "
+                "with several people): ")
     add_executor_arguments(m)
     m.add_argument("--json", action="store_true")
 
