@@ -149,3 +149,22 @@ def test_a_design_without_a_long_task_is_refused_in_one_line(effort, tmp_path, c
     assert code == 2 and out == "" and len(lines) == 1, err
     assert f"--effort {effort}" in lines[0]
     assert "long task" in lines[0] and "--fatigue acting" in lines[0]
+
+
+def test_objective_mean_is_refused_on_the_long_map_and_worst_is_taken(tmp_path, capsys,
+                                                                       monkeypatch):
+    """The long map's population is the person who fares worst: --objective mean would be
+    silently another figure, so it is refused in one line before any simulation."""
+    import studio.evaluate.endurance_map as emap
+
+    def no_simulation(*a, **k):
+        raise AssertionError("simulated before refusing")
+    monkeypatch.setattr(emap, "stream_trials", no_simulation)
+    path = _design(tmp_path, "two people", people=TWO_PEOPLE)
+    code, out, err = _run(capsys, "costmap", "--design", path, "--effort", "endurance",
+                          "--objective", "mean")
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert code == 2 and out == "" and len(lines) == 1, err
+    assert "--objective mean" in lines[0] and "worst" in lines[0]
+    with pytest.raises(AssertionError, match="simulated before refusing"):
+        main(["costmap", "--design", path, "--effort", "endurance", "--objective", "worst"])

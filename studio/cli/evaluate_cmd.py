@@ -9,6 +9,7 @@ from dataclasses import replace
 
 from studio.cli.args import design_of
 from studio.cli.executor_args import executor_from_args
+from studio.errors import StudioError
 
 
 def _effort_label(model: str) -> str:
@@ -128,14 +129,19 @@ def cmd_costmap(args):
     from dataclasses import asdict
 
     from studio.evaluate.evaluation import costmap_png, costmap_task, get_user
-    from studio.evaluate.population import costmap_population, distinct_bodies
+    from studio.evaluate.population import DEFAULT_OBJECTIVE, costmap_population, distinct_bodies
     from studio.glossary import measure_words
     from studio.progress import Progress
     from studio.sim.scene import scene_for
 
     design = design_of(args)
     if args.effort in ("endurance", "strength-left"):      # over the design's long task
+        if args.objective not in (None, "worst"):
+            raise StudioError(f"--objective {args.objective} does not apply to costmap "
+                              f"--effort {args.effort}: its population map is the person who "
+                              "fares worst in each cell; expected --objective worst or none")
         return cmd_endurance_costmap(args, design)
+    args.objective = args.objective or DEFAULT_OBJECTIVE
     task = costmap_task(design, args.button)
     get_user(args.user, scene_for(task, design.people[0]))  # a bad user fails before any work
     n = design.n_cells

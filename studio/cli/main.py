@@ -149,6 +149,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="write a rows x cols heatmap here (the population's with several "
                         "people)")
     arguments.objective_argument(m)
+    m.set_defaults(objective=None)     # None: mean for F; the long map shows the worst
     _effort_arg(m, "the figure mapped (endurance, strength-left: pressing the button over "
                 "and over for the design's long task, the person who fares worst per cell "
                 "with several people): ")
