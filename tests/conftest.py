@@ -57,3 +57,27 @@ def ray_ex(cluster):
 
     with RayExecutor(cluster.address) as ex:
         yield ex
+
+
+#: Test modules that start a local Ray cluster: under pytest-xdist they run in one worker,
+#: one cluster at a time (two raylets on one machine would share Ray's worker ports).
+RAY_MODULES = {"test_cluster", "test_cluster_lost", "test_executors"}
+
+
+def pytest_collection_modifyitems(config, items):
+    """Each module's tests in one pytest-xdist worker (``--dist loadgroup``), so a module's
+    fixtures (a chromium, a cluster, a simulated map) are set up once; the Ray modules
+    share one group."""
+    for item in items:
+        module = item.module.__name__.rsplit(".", 1)[-1]
+        item.add_marker(pytest.mark.xdist_group("ray" if module in RAY_MODULES else module))
+
+
+@pytest.fixture(scope="session", autouse=True)
+def own_store(tmp_path_factory):
+    """The default store of this test process (each xdist worker its own): a test that does
+    not name a store writes here, never in the checkout's sessions/."""
+    with pytest.MonkeyPatch.context() as mp:
+        if not os.environ.get("STUDIO_SESSIONS"):
+            mp.setenv("STUDIO_SESSIONS", str(tmp_path_factory.mktemp("default-sessions")))
+        yield
