@@ -103,19 +103,21 @@ def _ce_zero() -> str:
             "threshold: Rohmert's curve predicts no fatigue there, so CE counts nothing)")
 
 
-def _grid_text(cells, canvas, forbidden=()) -> list[str]:
-    """The cost map as text: a header of columns, then one line per row (top, middle,
-    bottom for three rows, else row 0, 1, ...) of 'cell: F'; a forbidden cell's F in
-    brackets, a cell no trial pressed 'unreachable'."""
+def _grid_text(cells, canvas, forbidden=(), words=None) -> list[str]:
+    """The map as text: a header of columns, then one line per row (top, middle and
+    bottom for three rows, else row 0, 1, ...) of 'cell: value'; a forbidden cell's value
+    in brackets. ``words(cell)``: its value (default F, or 'unreachable' where no trial
+    pressed)."""
+    def f_words(x) -> str:
+        return "unreachable" if x.effort_mean is None else f"{x.effort_mean:.3f}"
+
+    words = words or f_words
     bad = set(forbidden)
-
-    def entry(x) -> str:
-        v = "unreachable" if x.effort_mean is None else f"{x.effort_mean:.3f}"
-        return f"{x.cell:>{len(str(canvas.n_cells - 1))}}: " + (f"[{v}]" if x.cell in bad else v)
-
+    width = len(str(canvas.n_cells - 1))
+    entries = [f"{x.cell:>{width}}: " + (f"[{words(x)}]" if x.cell in bad else words(x))
+               for x in cells]
     labels = (["top", "middle", "bottom"] if canvas.rows == 3
               else [f"row {r}" for r in range(canvas.rows)])
-    entries = [entry(x) for x in cells]
     w = max(len(e) for e in entries) + 2
     lw = max(len(t) for t in labels) + 2
     lines = [" " * lw + "".join(f"{'col ' + str(k):<{w}}" for k in range(canvas.cols)).rstrip()]
@@ -202,7 +204,6 @@ def cmd_endurance_costmap(args, design) -> tuple[dict, str]:
         FIGURE_WORDS,
         check_long_costmap,
         endurance_map,
-        grid_text,
         task_phrase,
     )
     from studio.evaluate.endurance_words import STRENGTH_UNIT, strength_phrase
@@ -250,7 +251,7 @@ def cmd_endurance_costmap(args, design) -> tuple[dict, str]:
     if several:
         head += (f", population: the person who fares worst in each cell of "
                  f"{len(design.people)} people (a cell anyone cannot reach is unreachable)")
-    lines = [head + ":", *grid_text(cells, c, model, forbidden)]
+    lines = [head + ":", *_grid_text(cells, c, forbidden, lambda x: x.words(model))]
     if several:
         worst = [f"{x.cell}: {x.person}" for x in cells if x.person]
         lines.append("who fares worst: " + "; ".join(worst))
@@ -258,7 +259,8 @@ def cmd_endurance_costmap(args, design) -> tuple[dict, str]:
             lines += [f"person {pm.person.name!r} (share {pm.share:.2f})"
                       + (f", cannot reach cells {','.join(map(str, pm.unreachable))}"
                          if pm.unreachable else ", reaches every cell") + ":",
-                      *grid_text(pm.cells, c, model, forbidden)]
+                      *_grid_text(pm.cells, c, forbidden,
+                                                 lambda x: x.words(model))]
     if forbidden:
         lines.append(f"[...]: forbidden cell (constraints.forbidden "
                      f"{','.join(map(str, forbidden))}): no button may use it; the value is "

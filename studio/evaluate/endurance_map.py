@@ -20,7 +20,7 @@ the weakest region). A cell anyone cannot reach is unreachable for the populatio
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, replace
-from typing import Callable, Sequence
+from typing import Callable
 
 import numpy as np
 
@@ -223,25 +223,6 @@ def endurance_map(design: Design, effort_model: str = "endurance", user: str = "
     return EnduranceMap(task, effort_model, tuple(
         PersonEnduranceMap(p, s, tuple(replace(c, person=p.name) for c in by_body[body_of(p)]))
         for p, s in zip(design.people, design.shares)))
-
-
-def grid_text(cells: Sequence[EnduranceCell], canvas, effort_model: str,
-              forbidden: Sequence[int] = ()) -> list[str]:
-    """The map as text: a header of columns, then one line per row of 'cell: value' (a
-    forbidden cell's value in brackets)."""
-    bad = set(forbidden)
-    width = len(str(canvas.n_cells - 1))
-    entries = [f"{c.cell:>{width}}: " + (f"[{c.words(effort_model)}]" if c.cell in bad
-                                         else c.words(effort_model)) for c in cells]
-    labels = (["top", "middle", "bottom"] if canvas.rows == 3
-              else [f"row {r}" for r in range(canvas.rows)])
-    w = max(len(e) for e in entries) + 2
-    lw = max(len(t) for t in labels) + 2
-    lines = [" " * lw + "".join(f"{'col ' + str(k):<{w}}" for k in range(canvas.cols)).rstrip()]
-    for r in range(canvas.rows):
-        row = entries[r * canvas.cols:(r + 1) * canvas.cols]
-        lines.append(f"{labels[r]:<{lw}}" + "".join(f"{e:<{w}}" for e in row).rstrip())
-    return lines
 
 
 def task_phrase(task: Task) -> str:
