@@ -127,6 +127,18 @@ def _grid_text(cells, canvas, forbidden=(), words=None) -> list[str]:
     return lines
 
 
+def _people_grids(people, canvas, forbidden=(), words=None) -> list[str]:
+    """Each person's map under a line naming them, their share and the cells they cannot
+    reach."""
+    lines = []
+    for pm in people:
+        lines += [f"person {pm.person.name!r} (share {pm.share:.2f})"
+                  + (f", cannot reach cells {','.join(map(str, pm.unreachable))}"
+                     if pm.unreachable else ", reaches every cell") + ":",
+                  *_grid_text(pm.cells, canvas, forbidden, words)]
+    return lines
+
+
 def cmd_costmap(args):
     from dataclasses import asdict
 
@@ -176,11 +188,7 @@ def cmd_costmap(args):
                  "anyone cannot reach is unreachable)")
     lines = [head + ":", *_grid_text(cells, c, forbidden)]
     if several:
-        for pm in maps.people:
-            lines += [f"person {pm.person.name!r} (share {pm.share:.2f})"
-                      + (f", cannot reach cells {','.join(map(str, pm.unreachable))}"
-                         if pm.unreachable else ", reaches every cell") + ":",
-                      *_grid_text(pm.cells, c, forbidden)]
+        lines += _people_grids(maps.people, c, forbidden)
     if forbidden:
         lines.append(f"[...]: forbidden cell (constraints.forbidden {','.join(map(str, forbidden))}"
                      "): no button may use it; the value is what a press there would cost")
@@ -255,12 +263,7 @@ def cmd_endurance_costmap(args, design) -> tuple[dict, str]:
     if several:
         worst = [f"{x.cell}: {x.person}" for x in cells if x.person]
         lines.append("who fares worst: " + "; ".join(worst))
-        for pm in emap.people:
-            lines += [f"person {pm.person.name!r} (share {pm.share:.2f})"
-                      + (f", cannot reach cells {','.join(map(str, pm.unreachable))}"
-                         if pm.unreachable else ", reaches every cell") + ":",
-                      *_grid_text(pm.cells, c, forbidden,
-                                                 lambda x: x.words(model))]
+        lines += _people_grids(emap.people, c, forbidden, lambda x: x.words(model))
     if forbidden:
         lines.append(f"[...]: forbidden cell (constraints.forbidden "
                      f"{','.join(map(str, forbidden))}): no button may use it; the value is "
