@@ -11,7 +11,7 @@ ROOT = Path(__file__).resolve().parents[1]
 #: them until ``figures.py run SECTION`` measures it again; the suite fails on any other
 #: section that goes stale, and on one of these that is fresh again (strike it here).
 KNOWN_STALE = {
-    "endurance", "fast_scheme", "fast_scheme_replays", "optimize_five", "soak",
+    "fast_scheme_replays", "optimize_five", "soak",
 }
 
 
