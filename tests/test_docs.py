@@ -11,7 +11,7 @@ ROOT = Path(__file__).resolve().parents[1]
 #: them until ``figures.py run SECTION`` measures it again; the suite fails on any other
 #: section that goes stale, and on one of these that is fresh again (strike it here).
 KNOWN_STALE = {
-    "optimize_five", "soak",
+    "soak",
 }
 
 
