@@ -215,17 +215,13 @@ def cmd_endurance_costmap(args, design) -> tuple[dict, str]:
         task_phrase,
     )
     from studio.evaluate.endurance_words import STRENGTH_UNIT, strength_phrase
-    from studio.evaluate.evaluation import check_trials, costmap_png, get_user
+    from studio.evaluate.evaluation import costmap_png, get_user
     from studio.evaluate.population import distinct_bodies
-    from studio.evaluate.trial import HIGHER_IS_BETTER
     from studio.progress import Progress
     from studio.sim.scene import scene_for
 
     model = args.effort
-    if model not in HIGHER_IS_BETTER:
-        raise ValueError(f"{model!r} is not a long cost map's figure")
     task = check_long_costmap(design, model, args.button)
-    check_trials(args.trials)
     get_user(args.user, scene_for(task, design.people[0]))   # a bad user fails before the bar
     n = design.n_cells
     several = len(design.people) > 1

@@ -24,7 +24,7 @@ from typing import Callable
 
 import numpy as np
 
-from studio.design.design import Design, Person
+from studio.design.design import Design
 from studio.design.task import Task, costmap_task
 from studio.evaluate.batches import stream_trials
 from studio.evaluate.endurance_words import (
@@ -39,7 +39,7 @@ from studio.evaluate.evaluation import (
     check_trials,
     summarize_endurance,
 )
-from studio.evaluate.population import body_of, distinct_bodies
+from studio.evaluate.population import PersonCostmap, body_of, distinct_bodies
 from studio.evaluate.tasks import TaskCancelled, TrialSpec
 from studio.evaluate.trial import TrialResult
 
@@ -153,14 +153,9 @@ def endurance_cell(cell: int, task: Task, results: list[TrialResult],
 
 
 @dataclass(frozen=True)
-class PersonEnduranceMap:
-    person: Person
-    share: float
-    cells: tuple[EnduranceCell, ...]
-
-    @property
-    def unreachable(self) -> tuple[int, ...]:
-        return tuple(c.cell for c in self.cells if not c.reached)
+class PersonEnduranceMap(PersonCostmap):
+    """One person's long cost map (its cells are ``EnduranceCell``; an unreachable one has
+    no effort, as in ``PersonCostmap``)."""
 
     def to_json(self) -> dict:
         return {"name": self.person.name, "share": self.share,
