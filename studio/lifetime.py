@@ -12,7 +12,12 @@ the worker is still importing cannot interrupt it either (``worker_init`` then i
 SIGINT and unblocks it).
 
 Signals: ``stop_on_signals()`` turns SIGTERM into ``Terminated`` (a KeyboardInterrupt,
-so code that cleans up on Ctrl+C cleans up on SIGTERM as well); ``exit_status(exc)``
+so code that cleans up on Ctrl+C cleans up on SIGTERM as well). Python raises a signal's
+exception in whatever code the main thread runs, and where that is a weakref callback or
+a ``__del__`` (importlib's module locks have one) the exception is printed as "Exception
+ignored" and dropped, so the stop would be lost; ``stop_on_signals()`` therefore also
+installs an unraisable hook that delivers such a stop again, to the code that runs next
+(see ``_deliver_again``). ``exit_status(exc)``
 is the documented exit status of a command stopped that way: 128 + the signal number,
 as shells report it (130 for SIGINT, 143 for SIGTERM).
 """
@@ -27,6 +32,8 @@ import time
 from contextlib import contextmanager
 
 POLL_S = 0.5
+#: How long after a dropped stop it is signalled again (seconds).
+REDELIVER_S = 0.02
 #: Signals a worker leaves to its parent while it starts and while it runs.
 _PARENT_SIGNALS = {signal.SIGINT}
 
@@ -50,9 +57,36 @@ def _raise_terminated(signum, frame):
     raise Terminated()
 
 
+def _signal_main_thread(signum: int) -> None:
+    """Send ``signum`` to the main thread again, if Python still handles it (a sleep or a
+    wait there is woken as by the first one); ignored by then (a command already
+    stopping), it is not sent."""
+    if callable(signal.getsignal(signum)):
+        signal.pthread_kill(threading.main_thread().ident, signum)
+
+
+def _deliver_again(unraisable) -> None:
+    """``sys.unraisablehook``: a stop dropped by a callback is signalled again, shortly.
+
+    Not at once: the handler would run inside this hook and be dropped as well. A timer
+    thread sends the signal again ``REDELIVER_S`` later, the callback long returned (a
+    stop dropped again comes back here). Anything else goes to Python's own hook.
+    """
+    exc = unraisable.exc_value
+    if isinstance(exc, KeyboardInterrupt):
+        timer = threading.Timer(REDELIVER_S, _signal_main_thread,
+                                (int(getattr(exc, "signum", signal.SIGINT)),))
+        timer.daemon = True
+        timer.start()
+    else:
+        sys.__unraisablehook__(unraisable)
+
+
 def stop_on_signals() -> None:
-    """SIGTERM raises ``Terminated`` in the main thread (SIGINT raises KeyboardInterrupt)."""
+    """SIGTERM raises ``Terminated`` in the main thread (SIGINT raises KeyboardInterrupt);
+    a stop raised where Python would drop it is raised again in the code that runs next."""
     if threading.current_thread() is threading.main_thread():
+        sys.unraisablehook = _deliver_again
         signal.signal(signal.SIGTERM, _raise_terminated)
         signal.signal(signal.SIGINT, signal.default_int_handler)
 

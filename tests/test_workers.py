@@ -191,3 +191,25 @@ def test_ctrl_c_while_an_executors_workers_start_leaves_them_running(tmp_path):
     finally:
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
+def test_a_stop_raised_inside_a_weakref_callback_still_stops_the_command(tmp_path, sig):
+    """Python drops an exception raised in a weakref callback ("Exception ignored in"):
+    importlib's module locks have one, so a SIGTERM that landed there during an import
+    was lost and ``serve`` waited forever (seen in CI). The stop must reach the code
+    that runs next. The callback here sends the signal to its own process, so its handler
+    raises inside the callback, every time."""
+    script = ("import os, signal, time, weakref\n"
+              "from studio.lifetime import stop_on_signals\n"
+              "stop_on_signals()\n"
+              "class Held: pass\n"
+              f"def callback(ref):\n    os.kill(os.getpid(), {int(sig)})\n"
+              "held = Held()\nref = weakref.ref(held, callback)\n"
+              "try:\n    del held\n    time.sleep(60)\n    print('ran on', flush=True)\n"
+              "except KeyboardInterrupt as exc:\n    print('stopped by', type(exc).__name__)\n")
+    proc = subprocess.run([sys.executable, "-c", script], env=_env(tmp_path),
+                          capture_output=True, text=True, timeout=120)
+    expected = "Terminated" if sig == signal.SIGTERM else "KeyboardInterrupt"
+    assert proc.stdout == f"stopped by {expected}\n", (proc.stdout, proc.stderr)
+    assert proc.stderr == ""
