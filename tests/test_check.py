@@ -131,7 +131,7 @@ def test_the_design_is_validated_and_named_in_the_output(sessions, tmp_path):
     (["--layout", "8,9,18", "--max-effort", "5"], "outside the grid"),
     (["--layout", "8,9", "--max-effort", "5"], "has 2 buttons"),
     (["--layout", "8,9,10", "--baseline", "8,8,9"], "used twice"),
-    (["--layout", "8,9,10", "--max-effort", "5", "--user", "robot"], "unknown user 'robot'"),
+    (["--layout", "8,9,10", "--max-effort", "5", "--user", "robot"], "'robot' is not a simulated user; expected planner or rl"),
     (["--layout", "8,9,10", "--max-effort", "5", "--design", "missing.toml"], "does not exist"),
     (["--layout", "1,2,3,4", "--max-effort", "5", "--design", "docs/designs/settings-panel.toml"],
      "pinned to cell 21"),

@@ -41,13 +41,13 @@ def test_costmap_json_covers_the_grid_and_writes_a_png(tmp_path):
     (["evaluate", "--layout", "8,9,18"], "outside the grid"),
     (["evaluate", "--layout", "8,9"], "expected 3"),
     (["evaluate", "--layout", "8,nine,10"], "'nine'"),
-    (["evaluate", "--layout", "8,9,10", "--user", "robot"], "unknown user 'robot'"),
+    (["evaluate", "--layout", "8,9,10", "--user", "robot"], "'robot' is not a simulated user; expected planner or rl"),
     (["evaluate", "--layout", "8,9,10", "--task", "seven"], "unknown task 'seven'"),
     (["evaluate", "--layout", "8,9,10", "--trials", "0"], "expected an integer from 1"),
     (["evaluate", "--layout", "8,9,10", "--trials", "many"], "'many'"),
     (["evaluate", "--layout", "8,9,10", "--seed", "x"], "'x'"),
     (["optimize", "--method", "magic"], "magic"),
-    (["costmap", "--user", "robot"], "unknown user 'robot'"),
+    (["costmap", "--user", "robot"], "'robot' is not a simulated user; expected planner or rl"),
     (["frobnicate"], "frobnicate"),
 ])
 def test_bad_input_is_one_line_and_exit_2(args, fragment):

@@ -168,7 +168,7 @@ def test_a_single_layout_report_says_there_is_nothing_to_compare(sessions):
     (["--layout", "8,9,10", "--out", "no/such/folder/r.html"], "does not exist"),
     (["--layout", "8,9,10", "--layout", "8,9,10", "--out", "r.html"], "given twice"),
     (["--layout", "8,9,19", "--out", "r.html"], "outside the grid"),
-    (["--layout", "8,9,10", "--user", "robot", "--out", "r.html"], "unknown user 'robot'"),
+    (["--layout", "8,9,10", "--user", "robot", "--out", "r.html"], "'robot' is not a simulated user; expected planner or rl"),
     (["--layout", "8,9,10", "--trials", "0", "--out", "r.html"], "out of range"),
     (["--layout", "1,2,3,4", "--design", "docs/designs/settings-panel.toml", "--out", "r.html"],
      "pinned to cell 21"),

@@ -112,6 +112,24 @@ def objective_argument(parser: argparse.ArgumentParser) -> None:
                         "mean F); one person: both are that person's F")
 
 
+def user(text: str) -> str:
+    """An argparse type: the name of a simulated user (``studio.users.USERS``)."""
+    from studio.users import USERS  # (here, not at the top: it loads MuJoCo)
+
+    if text not in USERS:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a simulated user; expected "
+                                         f"{' or '.join(USERS)}")
+    return text
+
+
+def user_argument(parser: argparse.ArgumentParser) -> None:
+    """Add --user planner|rl (who presses the buttons) to a command."""
+    parser.add_argument("--user", type=user, default="planner", metavar="planner|rl",
+                        help="the simulated user: planner (static optimization of the "
+                        "muscles, any person; the default) or rl (the shipped PPO motion "
+                        "policy, for the bodies its card names)")
+
+
 #: --task: the one spelling of the method's two built-in designs on every command.
 TASK_HELP = ("three | five: the method's three- or five-button design (the built-in "
              "method-three, method-five; default three; not with --design)")

@@ -35,7 +35,7 @@ def _common(p: argparse.ArgumentParser, trials: int) -> None:
     arguments.task_argument(p)
     p.add_argument("--fatigue", default=None, choices=FATIGUE_MODELS, help=FATIGUE_HELP)
     arguments.placement_argument(p)
-    p.add_argument("--user", default="planner", help="planner | rl")
+    arguments.user_argument(p)
     p.add_argument("--trials", type=arguments.trials, default=trials,
                    help=f"paired trials per layout (default {trials})")
     p.add_argument("--seed", type=arguments.seed, default=0,

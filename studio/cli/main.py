@@ -72,7 +72,7 @@ def build_parser() -> argparse.ArgumentParser:
     e = _sub(sub, "evaluate", "effort of one layout over seeded trials")
     e.add_argument("--layout", required=True, help="comma-separated cells in button order, e.g. "
                    "8,9,10, or the name of a layout saved on the design")
-    e.add_argument("--user", default="planner", help="planner | rl")
+    arguments.user_argument(e)
     arguments.task_argument(e)
     _design_arg(e)
     e.add_argument("--trials", type=arguments.trials, default=3, help=trials_help)
@@ -90,7 +90,7 @@ def build_parser() -> argparse.ArgumentParser:
     arguments.task_and_buttons_arguments(o)
     _design_arg(o, "a design file (.toml/.json) or built-in name: every method proposes only "
                    "layouts its constraints allow; default: the method's three-button design")
-    o.add_argument("--user", default="planner", help="planner | rl")
+    arguments.user_argument(o)
     o.add_argument("--budget", type=arguments.budget, default=None,
                    help=f"evaluations (distinct layouts), 1-{arguments.BUDGET_MAX:,} "
                         "(default: the method's)")
@@ -125,7 +125,7 @@ def build_parser() -> argparse.ArgumentParser:
     c = _sub(sub, "compare", "paired statistics over several layouts")
     c.add_argument("--layout", action="append", required=True,
                    help="cells (8,9,10) or a saved layout's name; repeat for each layout")
-    c.add_argument("--user", default="planner")
+    arguments.user_argument(c)
     arguments.task_argument(c)
     _design_arg(c)
     c.add_argument("--trials", type=arguments.trials, default=30, help=trials_help)
@@ -138,7 +138,7 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--json", action="store_true")
 
     m = _sub(sub, "costmap", "effort of one press from rest in each cell of the grid")
-    m.add_argument("--user", default="planner")
+    arguments.user_argument(m)
     arguments.task_argument(m)
     _design_arg(m)
     m.add_argument("--button", default=None,
@@ -164,7 +164,7 @@ def build_parser() -> argparse.ArgumentParser:
                     "docs/designs/panel-placement.toml")
     from studio.design.design import FATIGUE_HELP, FATIGUE_MODELS
     pl.add_argument("--fatigue", default=None, choices=FATIGUE_MODELS, help=FATIGUE_HELP)
-    pl.add_argument("--user", default="planner", help="planner | rl")
+    arguments.user_argument(pl)
     pl.add_argument("--trials", type=arguments.trials, default=1, help=trials_help + " (default 1)")
     pl.add_argument("--seed", type=arguments.seed, default=0, help=seed_help)
     _effort_arg(pl)
