@@ -94,7 +94,14 @@ def test_compare_text_says_what_f_and_success_are(words, sessions):
 
 
 def test_compare_box_plot_axis_says_what_f_is(sessions, monkeypatch):
-    from studio.evaluate.compare import box_plot_figure, compare_layouts
+    import matplotlib.pyplot as plt
+
+    from studio.evaluate.compare import compare_layouts
+    from studio.evaluate.result_plots import (
+        box_plot,
+        comparison_box_figure,
+        comparison_box_matplotlib,
+    )
     from studio.store import Store
 
     monkeypatch.setenv("STUDIO_SESSIONS", sessions["STUDIO_SESSIONS"])
@@ -103,7 +110,18 @@ def test_compare_box_plot_axis_says_what_f_is(sessions, monkeypatch):
         cmp = compare_layouts(["8,9,10", "15,16,17"], trials=2, store=store)
     finally:
         store.close()
-    label = box_plot_figure(cmp).axes[0].get_ylabel().replace("\n", " ")
+    payload = cmp.to_json()
+    fig = comparison_box_matplotlib(payload)
+    label = fig.axes[0].get_ylabel().replace("\n", " ")
+    title = fig.axes[0].get_title()
+    plt.close(fig)
+    # The PNG of ``compare --png`` and the report's plotly figure are one box plot.
+    bp = box_plot(payload)
+    assert label == bp.y_label and title.startswith(bp.title)
+    plotly = comparison_box_figure(payload)
+    assert plotly.layout.yaxis.title.text == bp.y_label
+    assert plotly.layout.title.text.startswith(bp.title)
+    assert [list(b.y) for b in plotly.data if b.type == "box"] == bp.samples
     assert "sum of C_eff over the control steps" in label and "lower is better" in label, label
 
 

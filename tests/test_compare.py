@@ -10,8 +10,9 @@ import sys
 import pytest
 
 from studio.design.geometry import Layout, LayoutError
-from studio.evaluate.compare import CompareError, box_plot_png, compare_layouts
+from studio.evaluate.compare import CompareError, compare_layouts
 from studio.evaluate.evaluation import evaluate
+from studio.evaluate.result_plots import comparison_box_png
 from studio.store import Store
 
 THREE = ["0,5,12", "8,9,10", "2,3,4"]
@@ -94,7 +95,7 @@ def test_layouts_share_trial_seeds_and_two_layouts_have_no_friedman(tmp_path):
         "chi2": None, "p": None, "df": 1, "note": c.friedman.note}
     assert "Friedman: not defined" in c.table()
     assert len(c.pairs) == 1 and c.pairs[0].p == c.pairs[0].p_holm
-    box_plot_png(c, tmp_path / "two.png")
+    comparison_box_png(c.to_json(), tmp_path / "two.png")
     assert (tmp_path / "two.png").stat().st_size > 1000
 
 

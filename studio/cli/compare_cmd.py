@@ -7,9 +7,10 @@ from studio.cli.executor_args import executor_from_args
 from studio.design.design import resolve_design
 from studio.design.measures import HIGHER_IS_BETTER
 from studio.design.task import get_task
-from studio.evaluate.compare import CompareError, box_plot_png, check_layouts, compare_layouts
+from studio.evaluate.compare import CompareError, check_layouts, compare_layouts
 from studio.evaluate.evaluation import check_trials, get_user
 from studio.evaluate.population import DEFAULT_OBJECTIVE, check_objective, distinct_bodies
+from studio.evaluate.result_plots import comparison_box_png
 from studio.outputs import check_output
 from studio.progress import Progress
 from studio.sim.scene import scene_for
@@ -41,12 +42,10 @@ def cmd_compare(args) -> tuple[dict, str]:
                                      objective=objective, executor=executor)
     finally:
         store.close()
-    text = result.table(names)
+    text, payload = result.table(names), result.to_json(names)
     if png is not None:
-        box_plot_png(result, png, names)
+        comparison_box_png(payload, png, names)
         text += f"\n\nbox plot written to {png}"
-    payload = result.to_json(names)
-    if png is not None:
         payload["png"] = str(png)
     total = n
     return payload, text + (f"\n{total} trials: {result.store_hits} read from the store, "

@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Callable, Sequence
 
 from studio.design.design import Design, Person
@@ -42,7 +41,7 @@ from studio.evaluate.population import (
 )
 from studio.evaluate.stats import FriedmanResult, PairTest, friedman, wilcoxon_pairs
 from studio.evaluate.verdict import Verdict, verdict
-from studio.glossary import measure_note, measure_words, success_note
+from studio.glossary import measure_words, success_note
 from studio.sim.scene import scene_for
 from studio.store import Store
 
@@ -306,55 +305,3 @@ def comparison_of(results: Sequence[Evaluation] | Sequence[Population], wall_s: 
                       effort_model=e.effort_model, evaluations=tuple(evals),
                       friedman=friedman(samples), pairs=tuple(wilcoxon_pairs(samples)),
                       wall_s=wall_s, populations=pops, objective=objective)
-
-
-def box_plot_png(comparison: Comparison, path: str | Path,
-                 names: Sequence[str] | None = None) -> None:
-    """``box_plot_figure`` written to ``path``."""
-    import matplotlib.pyplot as plt
-
-    fig = box_plot_figure(comparison, names)
-    fig.savefig(path)
-    plt.close(fig)
-
-
-def box_plot_figure(comparison: Comparison, names: Sequence[str] | None = None):
-    """A box plot (a matplotlib Figure) of per-trial effort per layout, the trials drawn as
-    points on top, the y axis saying what F is, its unit and which way is better; the first
-    verdict in words at the bottom. names: one per layout (default: the cells)."""
-    import textwrap
-
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    import numpy as np
-
-    names = list(names) if names else [",".join(map(str, e.layout))
-                                       for e in comparison.evaluations]
-    data = [np.asarray(x) for x in comparison.samples]
-    fig, ax = plt.subplots(figsize=(1.6 + 1.4 * len(data), 4.2), dpi=120)
-    ax.boxplot(data, showmeans=True)
-    ax.set_xticks(range(1, len(names) + 1), names)
-    rng = np.random.default_rng(0)
-    for i, d in enumerate(data, start=1):
-        ax.scatter(i + rng.uniform(-0.12, 0.12, len(d)), d, s=10, alpha=0.5, color="tab:blue")
-    f = comparison.friedman
-    sub = (f"Friedman chi2({f.df}) = {f.chi2:.2f}, p {_p_eq(f.p)}" if f.chi2 is not None
-           else "Friedman: not defined for 2 layouts")
-    what = (f"person x seed block ({len(data[0])} blocks" if comparison.several_people
-            else f"trial ({comparison.trials} trials")
-    ax.set_title(f"Effort per {what}, {comparison.user} user)\n{sub}", fontsize=9)
-    ax.set_xlabel("layout (cells in button order)")
-    ax.set_ylabel("\n".join(textwrap.wrap(f"F ({measure_note(comparison.effort_model)})",
-                                          46)), fontsize=8)
-    verdicts = comparison.verdicts(names)
-    if verdicts:
-        fig.text(0.5, 0.01, "\n".join(textwrap.wrap(verdicts[0].sentence(),
-                                                    int(fig.get_figwidth() * 12))),
-                 ha="center", va="bottom", fontsize=8)
-        fig.tight_layout(rect=(0, 0.08, 1, 1))
-    else:
-        fig.tight_layout()
-    return fig
-
-
