@@ -396,6 +396,26 @@ def render(write: bool) -> list[str]:
     return problems
 
 
+def list_sections() -> None:
+    """Each section, what it runs, and how long its last run took on which processor (from
+    its JSON), then the sum: what rerunning every section after a change to ``SIM_CODE``
+    costs."""
+    total, unknown = 0.0, []
+    for sec in SECTIONS.values():
+        path = DATA / f"{sec.name}.json"
+        meta = json.loads(path.read_text()).get("meta", {}) if path.exists() else {}
+        wall = meta.get("wall_s")
+        if wall is None:
+            unknown.append(sec.name)
+            last = "no timed run"
+        else:
+            total += wall
+            last = f"{wall / 60:5.1f} min, {meta.get('machine', {}).get('cpu', '?')}"
+        print(f"{sec.name:22s} {last:38s} {sec.about}")
+    print(f"every section: {total / 60:.0f} min in their last runs, one after another"
+          + (f" (not timed: {', '.join(unknown)})" if unknown else ""))
+
+
 def main(argv: list[str] | None = None) -> int:
     import figure_sections  # noqa: F401  (registers the sections)
 
@@ -408,8 +428,7 @@ def main(argv: list[str] | None = None) -> int:
     sub.add_parser("list")
     args = p.parse_args(argv)
     if args.cmd == "list":
-        for s in SECTIONS.values():
-            print(f"{s.name:24s} {s.about}")
+        list_sections()
         return 0
     if args.cmd == "run":
         names = args.sections or list(SECTIONS)
