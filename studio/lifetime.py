@@ -77,7 +77,10 @@ def _deliver_again(unraisable) -> None:
         timer = threading.Timer(REDELIVER_S, _signal_main_thread,
                                 (int(getattr(exc, "signum", signal.SIGINT)),))
         timer.daemon = True
-        timer.start()
+        try:
+            timer.start()
+        except RuntimeError:           # the interpreter is shutting down: it stops anyway
+            pass
     else:
         sys.__unraisablehook__(unraisable)
 
