@@ -113,14 +113,15 @@ def test_compare_box_plot_axis_says_what_f_is(sessions, monkeypatch):
     payload = cmp.to_json()
     fig = comparison_box_matplotlib(payload)
     label = fig.axes[0].get_ylabel().replace("\n", " ")
-    title = fig.axes[0].get_title()
+    title, x_label = fig.axes[0].get_title(), fig.axes[0].get_xlabel()
     plt.close(fig)
     # The PNG of ``compare --png`` and the report's plotly figure are one box plot.
     bp = box_plot(payload)
-    assert label == bp.y_label and title.startswith(bp.title)
+    assert label == bp.y_label and title.startswith(bp.title) and x_label == bp.x_label
     plotly = comparison_box_figure(payload)
     assert plotly.layout.yaxis.title.text == bp.y_label
     assert plotly.layout.title.text.startswith(bp.title)
+    assert plotly.layout.xaxis.title.text == bp.x_label == "layout (cells in button order)"
     assert [list(b.y) for b in plotly.data if b.type == "box"] == bp.samples
     assert "sum of C_eff over the control steps" in label and "lower is better" in label, label
 

@@ -39,6 +39,7 @@ class BoxPlot(NamedTuple):
     samples: list[list[float]]        # the values each box shows (what the tests pair)
     title: str
     subtitle: str                     # the Friedman test, or why there is none
+    x_label: str                      # what the names are
     y_label: str                      # what F is, its unit and which way is better
     verdict: str                      # the best layout against the next, in words ("": none)
 
@@ -48,6 +49,7 @@ def box_plot(payload: dict, names: Sequence[str] | None = None) -> BoxPlot:
     keep): F per trial per layout, or with several people each layout's person x seed
     ``sample``. names: labels in layout order (default: the cells)."""
     layouts = payload.get("layouts", [])
+    x_label = "layout" if names else "layout (cells in button order)"
     names = list(names) if names else [",".join(map(str, x["layout"])) for x in layouts]
     blocks = all("sample" in x for x in layouts) and bool(layouts)   # several people
     samples = [list(x["sample"] if blocks else x["effort"]["per_trial"]) for x in layouts]
@@ -58,7 +60,7 @@ def box_plot(payload: dict, names: Sequence[str] | None = None) -> BoxPlot:
              f"{payload.get('user')} user)" if blocks else
              f"F per trial ({payload.get('trials')} paired trials, {payload.get('user')} user)")
     verdicts = payload.get("verdicts") or []
-    return BoxPlot(names, samples, title, subtitle,
+    return BoxPlot(names, samples, title, subtitle, x_label,
                    f"F ({measure_note(payload.get('effort_model', '3cc-r'))})",
                    verdicts[0]["sentence"] if verdicts else "")
 
@@ -87,7 +89,7 @@ def comparison_box_figure(payload: dict, names: Sequence[str] | None = None,
                  legend=dict(orientation="h", x=1.0, xanchor="right", y=1.0, yanchor="bottom",
                              font=dict(size=10)),
                  margin=dict(l=55, r=15, t=top, b=45),
-                 xaxis=dict(title=dict(text="layout"), type="category"),
+                 xaxis=dict(title=dict(text=bp.x_label), type="category"),
                  yaxis=dict(title=dict(text=bp.y_label, font=dict(size=10)),
                             gridcolor="#e5e5e5", zeroline=False))
 
@@ -111,7 +113,7 @@ def comparison_box_matplotlib(payload: dict, names: Sequence[str] | None = None)
     for i, d in enumerate(bp.samples, start=1):
         ax.scatter(i + rng.uniform(-0.12, 0.12, len(d)), d, s=10, alpha=0.5, color="tab:blue")
     ax.set_title(bp.title + (f"\n{bp.subtitle}" if bp.subtitle else ""), fontsize=9)
-    ax.set_xlabel("layout (cells in button order)")
+    ax.set_xlabel(bp.x_label)
     ax.set_ylabel("\n".join(textwrap.wrap(bp.y_label, 46)), fontsize=8)
     if bp.verdict:
         fig.text(0.5, 0.01, "\n".join(textwrap.wrap(bp.verdict, int(fig.get_figwidth() * 12))),
