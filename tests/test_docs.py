@@ -10,9 +10,7 @@ ROOT = Path(__file__).resolve().parents[1]
 #: compared it (issue 20 item 8), not rerun since: ``figures.py check`` fails on each of
 #: them until ``figures.py run SECTION`` measures it again; the suite fails on any other
 #: section that goes stale, and on one of these that is fresh again (strike it here).
-KNOWN_STALE = {
-    "soak",
-}
+KNOWN_STALE: set[str] = set()
 
 
 def test_every_figure_in_the_documents_is_rendered_from_a_saved_run():
