@@ -1,4 +1,4 @@
-"""Plotly figures of evaluation results, shared by the report and the studio.
+"""Figures of evaluation results, shared by the report, the studio and the command line.
 
 - ``box_plot``: the one box plot of a comparison, F per trial per layout, from
   ``Comparison.to_json()`` (the payload the studio's compare jobs keep); with several
