@@ -70,7 +70,8 @@ def _deliver_again(unraisable) -> None:
 
     Not at once: the handler would run inside this hook and be dropped as well. A timer
     thread sends the signal again ``REDELIVER_S`` later, the callback long returned (a
-    stop dropped again comes back here). Anything else goes to Python's own hook.
+    stop dropped again comes back here). Anything else goes to the hook that was there
+    before (Python's own, unless someone installed another).
     """
     exc = unraisable.exc_value
     if isinstance(exc, KeyboardInterrupt):
@@ -82,14 +83,19 @@ def _deliver_again(unraisable) -> None:
         except RuntimeError:           # the interpreter is shutting down: it stops anyway
             pass
     else:
-        sys.__unraisablehook__(unraisable)
+        _earlier_hook(unraisable)
+
+
+_earlier_hook = sys.__unraisablehook__
 
 
 def stop_on_signals() -> None:
     """SIGTERM raises ``Terminated`` in the main thread (SIGINT raises KeyboardInterrupt);
     a stop raised where Python would drop it is raised again in the code that runs next."""
+    global _earlier_hook
     if threading.current_thread() is threading.main_thread():
-        sys.unraisablehook = _deliver_again
+        if sys.unraisablehook is not _deliver_again:
+            _earlier_hook, sys.unraisablehook = sys.unraisablehook, _deliver_again
         signal.signal(signal.SIGTERM, _raise_terminated)
         signal.signal(signal.SIGINT, signal.default_int_handler)
 

@@ -213,3 +213,17 @@ def test_a_stop_raised_inside_a_weakref_callback_still_stops_the_command(tmp_pat
     expected = "Terminated" if sig == signal.SIGTERM else "KeyboardInterrupt"
     assert proc.stdout == f"stopped by {expected}\n", (proc.stdout, proc.stderr)
     assert proc.stderr == ""
+
+
+def test_other_exceptions_dropped_by_a_callback_are_still_reported(tmp_path):
+    """The hook that re-sends a dropped stop passes anything else on to Python's own:
+    a bug in a callback is still printed, and the program goes on."""
+    script = ("import weakref\nfrom studio.lifetime import stop_on_signals\n"
+              "stop_on_signals()\nclass Held: pass\n"
+              "def callback(ref):\n    raise ValueError('a bug in a callback')\n"
+              "held = Held()\nref = weakref.ref(held, callback)\ndel held\n"
+              "print('ran on', flush=True)\n")
+    proc = subprocess.run([sys.executable, "-c", script], env=_env(tmp_path),
+                          capture_output=True, text=True, timeout=120)
+    assert proc.stdout == "ran on\n", (proc.stdout, proc.stderr)
+    assert "Exception ignored" in proc.stderr and "ValueError: a bug in a callback" in proc.stderr
